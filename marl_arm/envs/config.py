@@ -1,0 +1,104 @@
+"""The one configuration of the arm-grasp task, shared by every face of the environment.
+
+Defaults and validation live here and only here; a bad value raises `ValueError` (or `TypeError`
+for a wrong type) naming the argument and what was expected.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from marl_arm.sim.assets import OBJECT_SETS
+
+OBS_TYPES = ("pixels", "state")
+REWARD_MODES = ("sparse", "shaped")
+RENDER_MODES = (None, "rgb_array", "human")
+MAX_JOINTS = 7
+
+
+@dataclass(frozen=True)
+class ArmGraspConfig:
+    """Every constructor keyword of the arm-grasp environments.
+
+    Attributes:
+        num_joints: agents, one per controlled joint (2..7), taken in the order J0, J1, J3, J6,
+            J2, J4, J5.
+        actions_per_joint: odd number of discrete joint-position increments per agent.
+        delta: largest increment of a joint's position target per step, radians.
+        continuous: give each agent `Box(-1, 1, (1,))` (scaled by `delta`) instead of discrete.
+        obs_type: `"pixels"` (HxWx3 uint8 camera image) or `"state"` (float32 vector).
+        image_size: camera image width and height, pixels (16..512).
+        object_set: `"train"`, `"test"` (held-out random objects) or `"cube"`.
+        num_objects: objects in the tray per episode (1..5); lifting any one succeeds.
+        max_cycles: steps before the episode is truncated.
+        reward_mode: `"sparse"` (lift reward and time cost) or `"shaped"` (plus potential-based
+            shaping toward the nearest object).
+        render_mode: `None`, `"rgb_array"` or `"human"` (a pybullet GUI window; needs a display).
+        substeps_per_action: physics substeps of 1/240 s per step.
+        success_height_m: lift above the rest height that counts as a success, metres.
+        time_penalty: reward subtracted every step.
+        shaping_scale: reward per metre of approach to the object in `"shaped"` mode.
+        gamma: discount used by the potential-based shaping term.
+    """
+
+    num_joints: int = 3
+    actions_per_joint: int = 3
+    delta: float = 0.03
+    continuous: bool = False
+    obs_type: str = "pixels"
+    image_size: int = 64
+    object_set: str = "train"
+    num_objects: int = 1
+    max_cycles: int = 100
+    reward_mode: str = "sparse"
+    render_mode: str | None = None
+    substeps_per_action: int = 12
+    success_height_m: float = 0.1
+    time_penalty: float = 0.01
+    shaping_scale: float = 1.0
+    gamma: float = 0.99
+
+    def __post_init__(self):
+        _check_int("num_joints", self.num_joints, 2, MAX_JOINTS)
+        _check_int("actions_per_joint", self.actions_per_joint, 3, 21)
+        if self.actions_per_joint % 2 == 0:
+            raise ValueError(f"actions_per_joint must be odd (so that 0 is a choice), "
+                             f"got {self.actions_per_joint}")
+        _check_float("delta", self.delta, 1e-4, 0.5)
+        if not isinstance(self.continuous, bool):
+            raise TypeError(f"continuous must be a bool, got {self.continuous!r}")
+        _check_choice("obs_type", self.obs_type, OBS_TYPES)
+        _check_int("image_size", self.image_size, 16, 512)
+        _check_choice("object_set", self.object_set, OBJECT_SETS)
+        _check_int("num_objects", self.num_objects, 1, 5)
+        _check_int("max_cycles", self.max_cycles, 1, 100_000)
+        _check_choice("reward_mode", self.reward_mode, REWARD_MODES)
+        _check_choice("render_mode", self.render_mode, RENDER_MODES)
+        _check_int("substeps_per_action", self.substeps_per_action, 1, 240)
+        _check_float("success_height_m", self.success_height_m, 0.01, 0.25)
+        _check_float("time_penalty", self.time_penalty, 0.0, 1.0)
+        _check_float("shaping_scale", self.shaping_scale, 0.0, 100.0)
+        _check_float("gamma", self.gamma, 0.0, 1.0)
+
+    def replace(self, **changes) -> "ArmGraspConfig":
+        """A copy with `changes` applied (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _check_int(name: str, value, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{name} must be an int in [{low}, {high}], got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+
+
+def _check_float(name: str, value, low: float, high: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+
+
+def _check_choice(name: str, value, choices: tuple) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")

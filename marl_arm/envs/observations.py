@@ -1,0 +1,44 @@
+"""The documented layout of the state vectors.
+
+`state()` (the global state, for centralised critics and mixers) is, in this order, float32:
+
+| field                | size            | unit                                             |
+|----------------------|-----------------|--------------------------------------------------|
+| `joint_angles`       | 7               | rad, measured, J0..J6                            |
+| `grasp_point`        | 3               | m, relative to the tray centre at floor height   |
+| `fingertip_height`   | 1               | m above the tray floor                           |
+| `object_offsets`     | 3 * num_objects | m, object position minus grasp point             |
+| `progress`           | 1               | step / max_cycles                                |
+
+An agent's `obs_type="state"` observation is that vector followed by the agent's one-hot id
+(size num_joints).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def state_fields(num_objects: int) -> list[tuple[str, int]]:
+    """(name, size) of each field of `state()`, in order."""
+    return [("joint_angles", 7), ("grasp_point", 3), ("fingertip_height", 1),
+            ("object_offsets", 3 * num_objects), ("progress", 1)]
+
+
+def state_size(num_objects: int) -> int:
+    """Length of the `state()` vector."""
+    return sum(size for _, size in state_fields(num_objects))
+
+
+def global_state(scene, origin_m: np.ndarray, progress: float) -> np.ndarray:
+    """The `state()` vector of `scene` (an `ArmScene`), shape (state_size,), float32."""
+    grasp_point = scene.arm.grasp_point()
+    offsets = scene.object_positions() - grasp_point
+    height = scene.arm.fingertip_bottom_z() - scene.floor_z_m
+    return np.concatenate([scene.arm.joint_angles(), grasp_point - origin_m, [height],
+                           offsets.ravel(), [progress]]).astype(np.float32)
+
+
+def agent_observations(state: np.ndarray, agents: list[str]) -> dict[str, np.ndarray]:
+    """Each agent's state observation: `state` then its one-hot id, shape (state_size + m,)."""
+    eye = np.eye(len(agents), dtype=np.float32)
+    return {agent: np.concatenate([state, eye[k]]) for k, agent in enumerate(agents)}

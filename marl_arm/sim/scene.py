@@ -1,0 +1,138 @@
+"""The scene: one pybullet client holding the arm, the tray, the objects and the camera.
+
+Built once per instance; an episode reset only moves bodies (no `resetSimulation`, no URDF loading
+once an object is cached). Units: metres, radians, seconds. Picklable: a pickle carries the
+constructor arguments, and unpickling builds a fresh scene (the episode in flight is not carried).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+
+from marl_arm.sim.arm import KukaArm
+from marl_arm.sim.assets import TRAY_URDF, object_urdfs
+from marl_arm.sim.camera import Camera
+from marl_arm.sim.kinematics import ArmKinematics, wrist_down
+from marl_arm.sim.objects import ObjectCache, sample_tray_positions
+
+TIMESTEP_S = 1.0 / 240.0
+TRAY_POSITION_M = (0.64, 0.075, -0.19)
+TRAY_CENTRE_XY_M = np.array([0.62, 0.075])
+PLACEMENT_HALF_EXTENT_M = np.array([0.12, 0.14])
+OBJECT_GAP_M = 0.08
+SETTLE_SUBSTEPS = 24
+DROP_CLEARANCE_M = 0.002
+# The home pose puts the grasp point this high above the tray centre, gripper down; it is solved
+# with the reduced-chain IK from a bent-elbow guess at construction.
+HOME_HEIGHT_M = 0.20
+HOME_GUESS_RAD = wrist_down(np.array([0.0, 0.55, 0.0, -1.25, 0.0, 0.0, 0.0]))
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """What a scene is built from (also what its pickle carries).
+
+    Attributes:
+        object_set: `"train"`, `"test"` or `"cube"` (see `marl_arm.sim.assets`).
+        num_objects: objects placed in the tray each episode.
+        image_size: camera image width and height, pixels.
+        object_cache_size: most object bodies kept loaded.
+        gui: open pybullet's GUI window instead of the headless DIRECT client.
+    """
+
+    object_set: str = "train"
+    num_objects: int = 1
+    image_size: int = 64
+    object_cache_size: int = 24
+    gui: bool = False
+
+
+class ArmScene:
+    """The physics and the camera of one environment instance."""
+
+    def __init__(self, spec: SceneSpec):
+        self.spec = spec
+        self._urdfs = object_urdfs(spec.object_set)
+        self._p = BulletClient(connection_mode=pybullet.GUI if spec.gui else pybullet.DIRECT)
+        self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
+        self._p.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
+        self._p.setGravity(0, 0, -9.81)
+        self._p.setTimeStep(TIMESTEP_S)
+        self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
+        self.arm = KukaArm(self._p)
+        self.kinematics = ArmKinematics()
+        self.camera = Camera(self._p, spec.image_size)
+        self._cache = ObjectCache(self._p, max(spec.object_cache_size, spec.num_objects))
+        self.floor_z_m = self._measure_floor_z()
+        home_target = np.array([*TRAY_CENTRE_XY_M, self.floor_z_m + HOME_HEIGHT_M])
+        self.home_rad = self.kinematics.solve(home_target, HOME_GUESS_RAD, (0, 1, 3))
+        self.objects: list[int] = []
+        self.object_rest_z_m = np.zeros(spec.num_objects)
+
+    def _measure_floor_z(self) -> float:
+        start = (*TRAY_CENTRE_XY_M, 1.0)
+        end = (*TRAY_CENTRE_XY_M, -1.0)
+        hit = self._p.rayTest(start, end)[0]
+        if hit[0] != self.tray:
+            raise RuntimeError("the ray down the tray's centre did not hit the tray")
+        return float(hit[3][2])
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start an episode: arm at `home_rad`, fresh objects at random poses in the tray."""
+        self.arm.reset(self.home_rad)
+        picks = rng.choice(len(self._urdfs), size=self.spec.num_objects)
+        self.objects = self._cache.take([self._urdfs[i] for i in picks])
+        xy = sample_tray_positions(rng, self.spec.num_objects, PLACEMENT_HALF_EXTENT_M,
+                                   TRAY_CENTRE_XY_M, OBJECT_GAP_M)
+        yaw = rng.uniform(0.0, 2.0 * np.pi, size=self.spec.num_objects)
+        for body, (x, y), angle in zip(self.objects, xy, yaw):
+            self._drop_on_floor(body, x, y, angle)
+        self.step(SETTLE_SUBSTEPS)
+        self.object_rest_z_m = self.object_positions()[:, 2].copy()
+
+    def _drop_on_floor(self, body: int, x: float, y: float, yaw: float) -> None:
+        orientation = self._p.getQuaternionFromEuler((0.0, 0.0, float(yaw)))
+        self._p.resetBasePositionAndOrientation(body, (x, y, 0.0), orientation)
+        bottom = self._p.getAABB(body)[0][2]
+        self._p.resetBasePositionAndOrientation(
+            body, (x, y, self.floor_z_m - bottom + DROP_CLEARANCE_M), orientation)
+        self._p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0))
+
+    def step(self, substeps: int) -> None:
+        """Advance the physics by `substeps` steps of `TIMESTEP_S`."""
+        for _ in range(substeps):
+            self._p.stepSimulation()
+
+    def object_positions(self) -> np.ndarray:
+        """Positions of the episode's objects, shape (num_objects, 3), metres."""
+        return np.array([self._p.getBasePositionAndOrientation(b)[0] for b in self.objects])
+
+    def object_poses(self) -> np.ndarray:
+        """Positions and quaternions (x, y, z, w) of the objects, shape (num_objects, 7)."""
+        return np.array([np.concatenate(self._p.getBasePositionAndOrientation(b))
+                         for b in self.objects])
+
+    def lift_heights_m(self) -> np.ndarray:
+        """How far each object is above where it rested at reset, shape (num_objects,), metres."""
+        return self.object_positions()[:, 2] - self.object_rest_z_m
+
+    def render(self, size: int | None = None) -> np.ndarray:
+        """The camera image, shape (size, size, 3), uint8; `size` defaults to `image_size`."""
+        return self.camera.render(size)
+
+    def close(self) -> None:
+        """Disconnect both pybullet clients (the scene's and the kinematics copy's)."""
+        if self._p is not None:
+            self._p.disconnect()
+            self.kinematics.close()
+            self._p = None
+
+    def __getstate__(self) -> dict:
+        return {"spec": self.spec}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["spec"])
