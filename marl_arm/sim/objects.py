@@ -27,33 +27,37 @@ class ObjectCache:
         self._bodies: OrderedDict[str, int] = OrderedDict()
         self._mass_kg: dict[int, float] = {}
 
-    def take(self, urdf_paths: list[str]) -> list[int]:
-        """Bodies for `urdf_paths` (loading any not cached), with every other cached body parked.
-
-        The returned bodies are dynamic again and sit where they were parked; place them next.
-        """
+    def load(self, urdf_paths: list[str]) -> list[int]:
+        """Bodies for `urdf_paths`, loading (parked) any not cached and evicting the stalest."""
         if len(urdf_paths) > self.capacity:
             raise ValueError(f"{len(urdf_paths)} objects exceed the cache capacity {self.capacity}")
-        wanted = set(urdf_paths)
-        for path, body in self._bodies.items():
-            if path not in wanted:
-                self._park(body)
-        bodies = []
         for path in urdf_paths:
             if path in self._bodies:
                 self._bodies.move_to_end(path)
             else:
                 self._load(path)
-            body = self._bodies[path]
+        self._evict(keep=set(urdf_paths))
+        return [self._bodies[path] for path in urdf_paths]
+
+    def activate(self, bodies: list[int]) -> None:
+        """Make parked `bodies` dynamic again (they stay where they were parked; place them)."""
+        for body in bodies:
             self._p.changeDynamics(body, -1, mass=self._mass_kg[body])
-            bodies.append(body)
-        self._evict(keep=wanted)
-        return bodies
+
+    def bodies(self) -> tuple[int, ...]:
+        """Ids of the bodies loaded now, in load order."""
+        return tuple(sorted(self._bodies.values()))
+
+    def park_all(self) -> None:
+        """Park every cached body."""
+        for body in self._bodies.values():
+            self._park(body)
 
     def _load(self, path: str) -> None:
         body = self._p.loadURDF(path, basePosition=(0.0, 0.0, PARK_Z_M))
         self._mass_kg[body] = self._p.getDynamicsInfo(body, -1)[0]
         self._bodies[path] = body
+        self._park(body)
 
     def _park(self, body: int) -> None:
         self._p.changeDynamics(body, -1, mass=0.0)

@@ -6,6 +6,7 @@ constructor arguments, and unpickling builds a fresh scene (the episode in fligh
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,9 @@ class ArmScene:
 
     def __init__(self, spec: SceneSpec):
         self.spec = spec
+        if spec.gui and not os.environ.get("DISPLAY"):
+            raise RuntimeError("render_mode='human' opens a pybullet window and needs a display "
+                               "(DISPLAY is not set); use render_mode='rgb_array' instead")
         self._urdfs = object_urdfs(spec.object_set)
         self._p = BulletClient(connection_mode=pybullet.GUI if spec.gui else pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
@@ -72,6 +76,8 @@ class ArmScene:
         self.home_rad = self.kinematics.solve(home_target, HOME_GUESS_RAD, (0, 1, 3))
         self.objects: list[int] = []
         self.object_rest_z_m = np.zeros(spec.num_objects)
+        self._snapshot: int | None = None
+        self._snapshot_bodies: tuple[int, ...] = ()
 
     def _measure_floor_z(self) -> float:
         start = (*TRAY_CENTRE_XY_M, 1.0)
@@ -83,9 +89,11 @@ class ArmScene:
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start an episode: arm at `home_rad`, fresh objects at random poses in the tray."""
-        self.arm.reset(self.home_rad)
         picks = rng.choice(len(self._urdfs), size=self.spec.num_objects)
-        self.objects = self._cache.take([self._urdfs[i] for i in picks])
+        self.objects = self._cache.load([self._urdfs[i] for i in picks])
+        self._restore_snapshot()
+        self._cache.activate(self.objects)
+        self.arm.reset(self.home_rad)
         xy = sample_tray_positions(rng, self.spec.num_objects, PLACEMENT_HALF_EXTENT_M,
                                    TRAY_CENTRE_XY_M, OBJECT_GAP_M)
         yaw = rng.uniform(0.0, 2.0 * np.pi, size=self.spec.num_objects)
@@ -93,6 +101,24 @@ class ArmScene:
             self._drop_on_floor(body, x, y, angle)
         self.step(SETTLE_SUBSTEPS)
         self.object_rest_z_m = self.object_positions()[:, 2].copy()
+
+    def _restore_snapshot(self) -> None:
+        """Return the whole world, solver warm-start included, to one saved state.
+
+        Teleporting bodies alone leaves the solver's cached impulses from the last episode, and
+        the episode would then depend on its predecessors. The snapshot holds every cached body
+        parked and the arm at home; it is taken again whenever the set of loaded bodies changes.
+        """
+        bodies = self._cache.bodies()
+        if self._snapshot is not None and bodies == self._snapshot_bodies:
+            self._p.restoreState(self._snapshot)
+            return
+        if self._snapshot is not None:
+            self._p.removeState(self._snapshot)
+        self._cache.park_all()
+        self.arm.reset(self.home_rad)
+        self._snapshot = self._p.saveState()
+        self._snapshot_bodies = bodies
 
     def _drop_on_floor(self, body: int, x: float, y: float, yaw: float) -> None:
         orientation = self._p.getQuaternionFromEuler((0.0, 0.0, float(yaw)))
