@@ -156,6 +156,26 @@ class ArmGraspEnv(ParallelEnv):
         previous, self._potential = self._potential, self._shaping_potential()
         return self.config.gamma * self._potential - previous
 
+    @property
+    def joint_targets_rad(self) -> np.ndarray:
+        """The arm's position targets now (shape (7,), radians): what the increments move."""
+        return self._targets_rad.copy()
+
+    @property
+    def cycle(self) -> int:
+        """Steps taken in the current episode."""
+        return self._cycle
+
+    @property
+    def tray_centre_xy_m(self) -> np.ndarray:
+        """Centre of the area where objects are placed, shape (2,), metres."""
+        return TRAY_CENTRE_XY_M.copy()
+
+    @property
+    def controlled_joints(self) -> list[int]:
+        """Arm joint index of each agent, in agent order."""
+        return list(self._joints)
+
     # -- observations ---------------------------------------------------------------------
     def state(self) -> np.ndarray:
         return global_state(self.scene, self._origin_m, self._cycle / self.config.max_cycles)

@@ -1,0 +1,56 @@
+"""Seeded evaluation of a policy over whole episodes."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+
+@dataclass(frozen=True)
+class EpisodeStats:
+    """Outcome of a batch of episodes.
+
+    Attributes:
+        successes: per episode, whether an object was lifted, shape (episodes,).
+        steps: per episode, steps taken, shape (episodes,).
+        seconds: wall clock of the whole batch, seconds.
+    """
+
+    successes: np.ndarray
+    steps: np.ndarray
+    seconds: float
+
+    @property
+    def success_rate(self) -> float:
+        return float(self.successes.mean())
+
+    @property
+    def mean_success_steps(self) -> float:
+        """Average steps of the successful episodes (NaN when there is none)."""
+        won = self.steps[self.successes]
+        return float(won.mean()) if won.size else float("nan")
+
+    def wilson_interval(self, z: float = 1.96) -> tuple[float, float]:
+        """The 95% Wilson score interval of the success rate."""
+        n, p = len(self.successes), self.success_rate
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        return float(centre - half), float(centre + half)
+
+
+def evaluate_policy(policy, env: ArmGraspEnv, seeds) -> EpisodeStats:
+    """Run one episode per seed with `policy.act(env)`; returns their `EpisodeStats`."""
+    successes, steps = [], []
+    start = time.perf_counter()
+    for seed in seeds:
+        env.reset(seed=int(seed))
+        info, count = {}, 0
+        while env.agents:
+            _, _, _, _, infos = env.step(policy.act(env))
+            info, count = infos[env.possible_agents[0]], count + 1
+        successes.append(bool(info["is_success"]))
+        steps.append(count)
+    return EpisodeStats(np.array(successes), np.array(steps), time.perf_counter() - start)

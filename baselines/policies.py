@@ -1,0 +1,103 @@
+"""The three reference policies over an `ArmGraspEnv` (discrete or continuous actions)."""
+from __future__ import annotations
+
+import numpy as np
+
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.sim.grasp import TRIGGER_HEIGHT_M
+from marl_arm.sim.kinematics import wrist_down
+
+HOVER_ABOVE_TRIGGER_M = 0.06
+DESCEND_BELOW_TRIGGER_M = 0.03
+ALIGN_TOLERANCE_M = 0.016
+STALL_TOLERANCE_M = 0.025
+STALL_STEPS = 2
+GRASP_POINT_ABOVE_TIPS_M = 0.03
+WRIST_PITCH_JOINT = 5
+
+
+def _actions_toward(env: ArmGraspEnv, desired_rad: np.ndarray) -> dict:
+    """Per-agent actions that move each joint's target closest to `desired_rad` (shape (7,))."""
+    config = env.config
+    error = desired_rad[env.controlled_joints] - env.joint_targets_rad[env.controlled_joints]
+    if config.continuous:
+        values = np.clip(error / config.delta, -1.0, 1.0).astype(np.float32)
+        return {a: values[k:k + 1] for k, a in enumerate(env.agents)}
+    increments = np.linspace(-config.delta, config.delta, config.actions_per_joint)
+    choices = np.abs(error[:, None] - increments[None, :]).argmin(axis=1)
+    return {a: int(choices[k]) for k, a in enumerate(env.agents)}
+
+
+class RandomPolicy:
+    """Uniformly random actions from each agent's action space (seeded)."""
+
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+        self._seeded: set[int] = set()
+
+    def act(self, env: ArmGraspEnv) -> dict:
+        if id(env) not in self._seeded:
+            for k, agent in enumerate(env.possible_agents):
+                env.action_space(agent).seed(self.seed + k)
+            self._seeded.add(id(env))
+        return {a: env.action_space(a).sample() for a in env.agents}
+
+
+class ScriptedIKPolicy:
+    """Closed-loop controller with privileged state: hover over the object, then descend.
+
+    Each step it solves the reduced-chain IK for a grasp-point goal above the nearest object
+    (hovering until the grasp point is within `ALIGN_TOLERANCE_M` of it in x-y, or no choice
+    has for `STALL_STEPS` steps near it, then going down through the trigger height) and picks, per joint, the choice whose increment brings the
+    joint's target closest to the IK solution.
+    """
+
+    def __init__(self):
+        self._near_steps = 0
+
+    def act(self, env: ArmGraspEnv) -> dict:
+        scene = env.scene
+        grasp_point = scene.arm.grasp_point()
+        objects = scene.object_positions()
+        target = objects[np.linalg.norm(objects[:, :2] - grasp_point[:2], axis=1).argmin()]
+        xy_error = np.linalg.norm(target[:2] - grasp_point[:2])
+        self._near_steps = 0 if env.cycle == 0 else self._near_steps
+        self._near_steps += int(xy_error < STALL_TOLERANCE_M)
+        # Descend once aligned, or once hovering near the object has stopped paying (the
+        # action lattice has no nearer point there).
+        if xy_error < ALIGN_TOLERANCE_M or self._near_steps > STALL_STEPS:
+            return self._actions_to(env, target, -DESCEND_BELOW_TRIGGER_M)
+        return self._actions_to(env, target, HOVER_ABOVE_TRIGGER_M)
+
+    @staticmethod
+    def _actions_to(env: ArmGraspEnv, target_m: np.ndarray, above_trigger_m: float) -> dict:
+        scene = env.scene
+        height = TRIGGER_HEIGHT_M + GRASP_POINT_ABOVE_TIPS_M + above_trigger_m
+        goal = np.array([target_m[0], target_m[1], scene.floor_z_m + height])
+        ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
+        desired = scene.kinematics.solve(goal, env.joint_targets_rad, ik_joints, True, iters=8)
+        return _actions_toward(env, wrist_down(desired))
+
+
+class PresetProgramPolicy:
+    """The pre-programmed factory arm: one fixed joint trajectory down to the tray centre.
+
+    The program is the IK solution for a grasp at the tray centre, replayed open-loop whatever
+    the object's position; it succeeds only when the object happens to lie under the centre.
+    """
+
+    def __init__(self):
+        self._program_rad: np.ndarray | None = None
+
+    def act(self, env: ArmGraspEnv) -> dict:
+        if self._program_rad is None:
+            scene = env.scene
+            goal = np.array([*env.tray_centre_xy_m, scene.floor_z_m + TRIGGER_HEIGHT_M
+                             + GRASP_POINT_ABOVE_TIPS_M - DESCEND_BELOW_TRIGGER_M])
+            ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
+            self._program_rad = wrist_down(
+                scene.kinematics.solve(goal, scene.home_rad, ik_joints, True))
+        return _actions_toward(env, self._program_rad)
+
+
+POLICIES = {"random": RandomPolicy, "preset": PresetProgramPolicy, "scripted": ScriptedIKPolicy}
