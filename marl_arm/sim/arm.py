@@ -14,6 +14,7 @@ from marl_arm.sim.assets import ARM_SDF
 ARM_JOINT_NAMES = ("J0", "J1", "J2", "J3", "J4", "J5", "J6")
 LEFT_FINGER, RIGHT_FINGER = "base_left_finger_joint", "base_right_finger_joint"
 LEFT_TIP, RIGHT_TIP = "left_base_tip_joint", "right_base_tip_joint"
+GRIPPER_MOUNT = "gripper_to_arm"  # a revolute joint between flange and gripper, held at 0
 BASE_POSITION_M = (-0.1, 0.0, 0.07)
 FINGER_OPEN_RAD = 0.3
 ARM_FORCE_N = 300.0
@@ -46,6 +47,7 @@ class KukaArm:
         self.arm_joints = tuple(index[name] for name in ARM_JOINT_NAMES)
         self.finger_joints = (index[LEFT_FINGER], index[RIGHT_FINGER])
         self.tip_joints = (index[LEFT_TIP], index[RIGHT_TIP])
+        self.mount_joint = index[GRIPPER_MOUNT]
         # The fingertip links are the children of the tip joints (link index == joint index).
         self.tip_links = self.tip_joints
         infos = [client.getJointInfo(self.body, j) for j in self.arm_joints]
@@ -61,8 +63,10 @@ class KukaArm:
         left, right = self._finger_angles(finger_open)
         self._p.resetJointState(self.body, self.finger_joints[0], left, 0.0)
         self._p.resetJointState(self.body, self.finger_joints[1], right, 0.0)
-        for joint in self.tip_joints:
+        for joint in (*self.tip_joints, self.mount_joint):
             self._p.resetJointState(self.body, joint, 0.0, 0.0)
+        self._p.setJointMotorControl2(self.body, self.mount_joint, self._p.POSITION_CONTROL,
+                                      targetPosition=0.0, force=ARM_FORCE_N)
         self.command_arm(arm_rad)
         self.command_fingers(finger_open)
 

@@ -1,0 +1,35 @@
+"""Shared factories: small, fast configurations of the real environment."""
+from __future__ import annotations
+
+import pytest
+
+import marl_arm  # noqa: F401  (registers the env ids)
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+# (obs_type, continuous, num_joints): each face of the env the checkers must pass on.
+ENV_VARIANTS = [
+    ("state", False, 3),
+    ("pixels", False, 3),
+    ("state", True, 2),
+    ("pixels", True, 5),
+    ("state", False, 7),
+]
+
+
+def variant_id(variant) -> str:
+    obs_type, continuous, joints = variant
+    return f"{obs_type}-{'cont' if continuous else 'disc'}-m{joints}"
+
+
+def make_env(obs_type="state", continuous=False, num_joints=3, **kwargs) -> ArmGraspEnv:
+    """A real ArmGraspEnv with small images, cube objects unless told otherwise."""
+    kwargs.setdefault("object_set", "cube")
+    kwargs.setdefault("image_size", 32)
+    return ArmGraspEnv(obs_type=obs_type, continuous=continuous, num_joints=num_joints, **kwargs)
+
+
+@pytest.fixture
+def state_env():
+    env = make_env()
+    yield env
+    env.close()

@@ -1,0 +1,49 @@
+"""The reference controllers: the task is solvable through the per-joint action interface."""
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from baselines import POLICIES, PresetProgramPolicy, RandomPolicy, ScriptedIKPolicy, evaluate_policy
+from conftest import make_env
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+
+def test_scripted_controller_succeeds_on_cubes():
+    stats = evaluate_policy(ScriptedIKPolicy(), make_env(), range(1000, 1050))
+    assert stats.success_rate >= 0.8, stats
+    assert stats.mean_success_steps < 32
+
+
+@pytest.mark.parametrize("num_joints,continuous", [(4, False), (6, False), (3, True)])
+def test_scripted_controller_works_on_other_faces(num_joints, continuous):
+    env = make_env(num_joints=num_joints, continuous=continuous)
+    stats = evaluate_policy(ScriptedIKPolicy(), env, range(2000, 2010))
+    assert stats.success_rate >= 0.5, stats
+
+
+def test_preset_program_is_blind_to_the_object():
+    env = make_env()
+    policy = PresetProgramPolicy()
+    env.reset(seed=1)
+    first = [policy.act(env) for _ in range(3)]
+    env.reset(seed=2)
+    assert [policy.act(env) for _ in range(3)] == first
+
+
+def test_random_policy_is_seeded():
+    def rollout() -> list:
+        env, policy = make_env(), RandomPolicy(seed=3)
+        env.reset(seed=0)
+        return [policy.act(env) for _ in range(5)]
+
+    assert rollout() == rollout()
+
+
+def test_wilson_interval_brackets_the_rate():
+    stats = evaluate_policy(RandomPolicy(), make_env(max_cycles=5), range(4))
+    low, high = stats.wilson_interval()
+    assert 0.0 <= low <= stats.success_rate <= high <= 1.0
+    assert set(POLICIES) == {"random", "preset", "scripted"}

@@ -1,0 +1,106 @@
+"""Bad input gets a clear error naming the argument or agent, and the env stays usable."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import make_env
+from marl_arm.envs.actions import EpisodeOverError
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
+
+STAY = {"joint_0": 1, "joint_1": 1, "joint_2": 1}
+
+
+@pytest.mark.parametrize("bad,error,match", [
+    ({"joint_0": 1, "joint_1": 1}, ValueError, r"missing.*joint_2"),
+    ({**STAY, "joint_9": 1}, ValueError, r"unknown agent.*joint_9"),
+    ({**STAY, "joint_1": 3}, ValueError, r"joint_1.*\[0, 2\]"),
+    ({**STAY, "joint_1": -1}, ValueError, r"joint_1.*\[0, 2\]"),
+    ({**STAY, "joint_2": 1.0}, TypeError, r"joint_2.*integer"),
+    ({**STAY, "joint_2": True}, TypeError, r"joint_2.*integer"),
+    ({**STAY, "joint_0": np.array([1, 2])}, ValueError, r"joint_0.*single integer"),
+    ({**STAY, "joint_0": np.array([1.0])}, TypeError, r"joint_0.*integer dtype"),
+    ([1, 1, 1], TypeError, r"dict"),
+])
+def test_bad_discrete_actions(state_env, bad, error, match):
+    state_env.reset(seed=0)
+    with pytest.raises(error, match=match):
+        state_env.step(bad)
+    state_env.step(STAY)
+    state_env.step({"joint_0": np.int64(2), "joint_1": np.array(0), "joint_2": np.array([1])})
+
+
+@pytest.mark.parametrize("bad,error,match", [
+    (np.array([np.nan], np.float32), ValueError, r"joint_1.*finite"),
+    (np.array([1.5], np.float32), ValueError, r"joint_1.*\[-1, 1\]"),
+    (np.zeros(2, np.float32), ValueError, r"joint_1.*shape \(1,\)"),
+    ("up", TypeError, r"joint_1.*float"),
+])
+def test_bad_continuous_actions(bad, error, match):
+    env = make_env(continuous=True)
+    env.reset(seed=0)
+    good = {a: np.zeros(1, np.float32) for a in env.agents}
+    with pytest.raises(error, match=match):
+        env.step({**good, "joint_1": bad})
+    env.step(good)
+
+
+def test_step_after_the_episode_ended(state_env):
+    state_env = make_env(max_cycles=2)
+    state_env.reset(seed=0)
+    state_env.step(STAY)
+    state_env.step(STAY)
+    assert state_env.agents == []
+    with pytest.raises(EpisodeOverError, match="reset"):
+        state_env.step(STAY)
+    state_env.reset(seed=0)
+    state_env.step(STAY)
+
+
+def test_unknown_agent_space(state_env):
+    with pytest.raises(ValueError, match="joint_7"):
+        state_env.action_space("joint_7")
+
+
+@pytest.mark.parametrize("kwargs,error,match", [
+    ({"num_joints": 1}, ValueError, "num_joints"),
+    ({"num_joints": 8}, ValueError, "num_joints"),
+    ({"num_joints": 3.0}, TypeError, "num_joints"),
+    ({"actions_per_joint": 4}, ValueError, "actions_per_joint must be odd"),
+    ({"delta": -0.1}, ValueError, "delta"),
+    ({"obs_type": "rgb"}, ValueError, "obs_type"),
+    ({"object_set": "kitchen"}, ValueError, "object_set"),
+    ({"num_objects": 0}, ValueError, "num_objects"),
+    ({"max_cycles": 0}, ValueError, "max_cycles"),
+    ({"reward_mode": "dense"}, ValueError, "reward_mode"),
+    ({"render_mode": "ansi"}, ValueError, "render_mode"),
+    ({"continuous": "yes"}, TypeError, "continuous"),
+    ({"image_size": 8}, ValueError, "image_size"),
+    ({"colour": "red"}, TypeError, "colour"),
+])
+def test_bad_constructor_values(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        ArmGraspEnv(**kwargs)
+
+
+@pytest.mark.parametrize("mode,bad,error,match", [
+    ("single", 27, ValueError, r"\[0, 26\]"),
+    ("single", 2.0, TypeError, "integer"),
+    ("vector", np.array([1, 1]), ValueError, r"shape \(3,\)"),
+    ("vector", np.array([1.0, 1.0, 1.0]), TypeError, "integer dtype"),
+    ("vector", np.array([1, 3, 1]), ValueError, r"joint_1.*\[0, 2\]"),
+])
+def test_bad_single_agent_actions(mode, bad, error, match):
+    env = ArmGraspSingleAgentEnv(mode, obs_type="state", object_set="cube")
+    env.reset(seed=0)
+    with pytest.raises(error, match=match):
+        env.step(bad)
+    env.step(13 if mode == "single" else np.array([1, 1, 1]))
+
+
+def test_single_mode_refuses_continuous():
+    with pytest.raises(ValueError, match="action_mode='vector'"):
+        ArmGraspSingleAgentEnv("single", continuous=True)
+    with pytest.raises(ValueError, match="action_mode"):
+        ArmGraspSingleAgentEnv("joint")

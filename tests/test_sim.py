@@ -1,0 +1,102 @@
+"""The simulation layer on its own: joint table, floor, object sets, cache, grasp, pickling."""
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+
+import numpy as np
+import pytest
+
+from benchmarks_path import grasp_success_rate
+from marl_arm.sim.assets import object_urdfs
+from marl_arm.sim.kinematics import wrist_down
+from marl_arm.sim.scene import ArmScene, SceneSpec
+
+
+def test_object_sets_split_like_kuka_diverse():
+    train, test = object_urdfs("train"), object_urdfs("test")
+    assert len(train) == 900 and len(test) == 100
+    assert not set(train) & set(test)
+    assert all(path.split("/")[-2].endswith("0") for path in test)
+    assert len(object_urdfs("cube")) == 1
+    with pytest.raises(ValueError, match="object_set"):
+        object_urdfs("kitchen")
+
+
+def test_joint_table_comes_from_the_model():
+    scene = ArmScene(SceneSpec(object_set="cube"))
+    assert scene.arm.arm_joints == tuple(range(7))
+    assert np.all(scene.arm.limits.lower_rad < 0) and np.all(scene.arm.limits.upper_rad > 0)
+    assert scene.floor_z_m == pytest.approx(-0.175, abs=0.01)
+
+
+def test_wrist_rule_points_the_gripper_down():
+    scene = ArmScene(SceneSpec(object_set="cube"))
+    for j1, j3 in [(0.6, -1.2), (1.0, -1.0), (1.3, -0.6)]:
+        q = wrist_down(np.array([0.1, j1, 0.0, j3, 0.0, 0.0, 0.0]))
+        scene.arm.reset(q)
+        tips = scene.arm.fingertip_positions()
+        assert abs(tips[0, 2] - tips[1, 2]) < 2e-3
+
+
+def test_home_pose_is_above_the_tray_centre():
+    scene = ArmScene(SceneSpec(object_set="cube"))
+    scene.reset(np.random.default_rng(0))
+    point = scene.arm.grasp_point()
+    assert point[2] - scene.floor_z_m == pytest.approx(0.20, abs=0.02)
+
+
+def test_objects_rest_on_the_floor_inside_the_tray():
+    scene = ArmScene(SceneSpec(object_set="train", num_objects=3))
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        scene.reset(rng)
+        positions = scene.object_positions()
+        assert positions.shape == (3, 3)
+        assert np.all(np.abs(positions[:, 0] - 0.62) < 0.16)
+        assert np.all(np.abs(positions[:, 1] - 0.075) < 0.18)
+        assert np.all(positions[:, 2] < scene.floor_z_m + 0.12)
+
+
+def test_object_cache_is_bounded_and_reuses_bodies():
+    scene = ArmScene(SceneSpec(object_set="train", object_cache_size=4))
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        scene.reset(rng)
+        assert len(scene._cache.bodies()) <= 4
+    cube = ArmScene(SceneSpec(object_set="cube"))
+    cube.reset(rng)
+    first = cube.objects
+    cube.reset(rng)
+    assert cube.objects == first
+
+
+@pytest.mark.parametrize("object_set,offset_m,required", [("cube", 0.02, 0.95),
+                                                          ("train", 0.0, 0.9)])
+def test_grasp_lifts_an_object_it_is_placed_over(object_set, offset_m, required):
+    result = grasp_success_rate(object_set, trials=40, offset_m=offset_m, success_m=0.1, seed=0)
+    assert result["success_rate"] >= required, result
+
+
+def test_scene_pickles_as_its_spec():
+    spec = SceneSpec(object_set="cube", image_size=24)
+    clone = pickle.loads(pickle.dumps(ArmScene(spec)))
+    assert clone.spec == spec
+    clone.reset(np.random.default_rng(0))
+    assert clone.render().shape == (24, 24, 3)
+
+
+def _build_and_step(config_kwargs: dict) -> float:
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    env = ArmGraspEnv(**config_kwargs)
+    env.reset(seed=0)
+    _, rewards, *_ = env.step({a: 1 for a in env.agents})
+    return rewards["joint_0"]
+
+
+def test_env_starts_in_a_spawned_worker():
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(1) as pool:
+        reward = pool.apply(_build_and_step, ({"obs_type": "state", "object_set": "cube"},))
+    assert reward == pytest.approx(-0.01)
