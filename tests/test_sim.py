@@ -58,12 +58,36 @@ def test_objects_rest_on_the_floor_inside_the_tray():
         assert np.all(positions[:, 2] < scene.floor_z_m + 0.12)
 
 
-def test_object_cache_is_bounded_and_reuses_bodies():
-    scene = ArmScene(SceneSpec(object_set="train", object_cache_size=4))
+def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):
+    import marl_arm.sim.scene as scene_module
+
+    monkeypatch.setattr(scene_module, "REBUILD_AFTER_LOADS", 5)
+    scene = ArmScene(SceneSpec(object_set="train"))
     rng = np.random.default_rng(0)
+    arms = set()
     for _ in range(12):
         scene.reset(rng)
-        assert len(scene._cache.bodies()) <= 4
+        arms.add(id(scene.arm))
+        assert scene._cache.loads <= 5
+    assert len(arms) >= 2
+    assert scene.render().shape == (64, 64, 3)
+
+
+def test_parked_objects_are_invisible_and_static():
+    scene = ArmScene(SceneSpec(object_set="train"))
+    rng = np.random.default_rng(0)
+    for _ in range(6):
+        scene.reset(rng)
+    parked = [b for b in scene._cache.bodies() if b not in scene.objects]
+    assert len(parked) == 5
+    for body in parked:
+        assert scene._p.getDynamicsInfo(body, -1)[0] == 0.0
+        assert all(shape[7][3] == 0.0 for shape in scene._p.getVisualShapeData(body))
+    assert all(shape[7][3] > 0.0 for shape in scene._p.getVisualShapeData(scene.objects[0]))
+
+
+def test_an_object_is_loaded_once():
+    rng = np.random.default_rng(0)
     cube = ArmScene(SceneSpec(object_set="cube"))
     cube.reset(rng)
     first = cube.objects

@@ -1,8 +1,11 @@
-"""The objects to fetch: loaded once per scene, then reused.
+"""The objects to fetch: loaded on first use, kept in a small cache, parked between episodes.
 
-Loading a URDF costs milliseconds, so a scene keeps the bodies it has loaded in a bounded cache
-(least recently used first out). A cached body that no episode needs is parked: made static
-(mass 0) and moved far below the table, where it costs the physics nothing.
+Loading a URDF costs milliseconds, so a scene keeps its `capacity` most recently used bodies
+(a loaded body holds about 200 kB). pybullet does not give back all the memory of a removed body
+(about 70 kB a load/remove cycle, measured), so `loads` counts the loads for the scene to rebuild
+its client after a bounded number (see `ArmScene`). A parked body is static (mass 0), far below
+the table and invisible: TinyRenderer draws every visible mesh, in view or not, so a visible
+parked body would cost render time.
 """
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ from collections import OrderedDict
 import numpy as np
 
 PARK_Z_M = -20.0
+INVISIBLE_RGBA = (0.0, 0.0, 0.0, 0.0)
 
 
 class ObjectCache:
@@ -18,17 +22,19 @@ class ObjectCache:
 
     Args:
         client: the scene's `BulletClient`.
-        capacity: most bodies kept loaded at once (at least the number placed per episode).
+        capacity: most bodies kept loaded (at least the objects placed per episode).
     """
 
     def __init__(self, client, capacity: int):
         self._p = client
         self.capacity = int(capacity)
+        self.loads = 0
         self._bodies: OrderedDict[str, int] = OrderedDict()
         self._mass_kg: dict[int, float] = {}
+        self._rgba: dict[int, list[tuple[int, tuple]]] = {}
 
     def load(self, urdf_paths: list[str]) -> list[int]:
-        """Bodies for `urdf_paths`, loading (parked) any not cached and evicting the stalest."""
+        """Bodies for `urdf_paths`, loading (parked) any not cached, evicting the stalest."""
         if len(urdf_paths) > self.capacity:
             raise ValueError(f"{len(urdf_paths)} objects exceed the cache capacity {self.capacity}")
         for path in urdf_paths:
@@ -36,40 +42,44 @@ class ObjectCache:
                 self._bodies.move_to_end(path)
             else:
                 self._load(path)
-        self._evict(keep=set(urdf_paths))
+        wanted = set(urdf_paths)
+        while len(self._bodies) > self.capacity:
+            stale = next(path for path in self._bodies if path not in wanted)
+            body = self._bodies.pop(stale)
+            self._mass_kg.pop(body), self._rgba.pop(body)
+            self._p.removeBody(body)
         return [self._bodies[path] for path in urdf_paths]
 
     def activate(self, bodies: list[int]) -> None:
-        """Make parked `bodies` dynamic again (they stay where they were parked; place them)."""
+        """Make parked `bodies` dynamic and visible again (they stay parked: place them next)."""
         for body in bodies:
             self._p.changeDynamics(body, -1, mass=self._mass_kg[body])
+            for link, rgba in self._rgba[body]:
+                self._p.changeVisualShape(body, link, rgbaColor=rgba)
 
     def bodies(self) -> tuple[int, ...]:
-        """Ids of the bodies loaded now, in load order."""
+        """Ids of the bodies loaded now, ascending."""
         return tuple(sorted(self._bodies.values()))
 
     def park_all(self) -> None:
-        """Park every cached body."""
+        """Park every loaded body."""
         for body in self._bodies.values():
             self._park(body)
 
     def _load(self, path: str) -> None:
         body = self._p.loadURDF(path, basePosition=(0.0, 0.0, PARK_Z_M))
         self._mass_kg[body] = self._p.getDynamicsInfo(body, -1)[0]
+        self._rgba[body] = [(shape[1], shape[7]) for shape in self._p.getVisualShapeData(body)]
         self._bodies[path] = body
+        self.loads += 1
         self._park(body)
 
     def _park(self, body: int) -> None:
         self._p.changeDynamics(body, -1, mass=0.0)
+        for link, _ in self._rgba[body]:
+            self._p.changeVisualShape(body, link, rgbaColor=INVISIBLE_RGBA)
         self._p.resetBasePositionAndOrientation(body, (0.0, 0.0, PARK_Z_M - body), (0, 0, 0, 1))
         self._p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0))
-
-    def _evict(self, keep: set[str]) -> None:
-        while len(self._bodies) > self.capacity:
-            path = next(p for p in self._bodies if p not in keep)
-            body = self._bodies.pop(path)
-            self._mass_kg.pop(body)
-            self._p.removeBody(body)
 
 
 def sample_tray_positions(rng: np.random.Generator, count: int, half_extent_m: np.ndarray,

@@ -1,7 +1,8 @@
 """The scene: one pybullet client holding the arm, the tray, the objects and the camera.
 
-Built once per instance; an episode reset only moves bodies (no `resetSimulation`, no URDF loading
-once an object is cached). Units: metres, radians, seconds. Picklable: a pickle carries the
+Built once per instance; an episode reset only moves bodies (no `resetSimulation`; a URDF is
+loaded only when its object is not in the cache, and the client is rebuilt after
+`REBUILD_AFTER_LOADS` loads to bound pybullet's memory). Units: metres, radians, seconds. Picklable: a pickle carries the
 constructor arguments, and unpickling builds a fresh scene (the episode in flight is not carried).
 """
 from __future__ import annotations
@@ -26,6 +27,10 @@ TRAY_CENTRE_XY_M = np.array([0.62, 0.075])
 PLACEMENT_HALF_EXTENT_M = np.array([0.12, 0.14])
 OBJECT_GAP_M = 0.08
 SETTLE_SUBSTEPS = 24
+OBJECT_CACHE_SIZE = 16
+# pybullet keeps ~70 kB of every removed body; a fresh client after this many object loads
+# bounds that (about 10 ms to rebuild; the episode does not depend on it).
+REBUILD_AFTER_LOADS = 128
 DROP_CLEARANCE_M = 0.002
 # The home pose puts the grasp point this high above the tray centre, gripper down; it is solved
 # with the reduced-chain IK from a bent-elbow guess at construction.
@@ -41,14 +46,12 @@ class SceneSpec:
         object_set: `"train"`, `"test"` or `"cube"` (see `marl_arm.sim.assets`).
         num_objects: objects placed in the tray each episode.
         image_size: camera image width and height, pixels.
-        object_cache_size: most object bodies kept loaded.
         gui: open pybullet's GUI window instead of the headless DIRECT client.
     """
 
     object_set: str = "train"
     num_objects: int = 1
     image_size: int = 64
-    object_cache_size: int = 24
     gui: bool = False
 
 
@@ -61,21 +64,28 @@ class ArmScene:
             raise RuntimeError("render_mode='human' opens a pybullet window and needs a display "
                                "(DISPLAY is not set); use render_mode='rgb_array' instead")
         self._urdfs = object_urdfs(spec.object_set)
-        self._p = BulletClient(connection_mode=pybullet.GUI if spec.gui else pybullet.DIRECT)
+        self.kinematics = ArmKinematics()
+        self._p = None
+        self._build_world()
+        home_target = np.array([*TRAY_CENTRE_XY_M, self.floor_z_m + HOME_HEIGHT_M])
+        self.home_rad = self.kinematics.solve(home_target, HOME_GUESS_RAD, (0, 1, 3))
+        self.objects: list[int] = []
+        self.object_rest_z_m = np.zeros(spec.num_objects)
+
+    def _build_world(self) -> None:
+        """Connect a fresh pybullet client and load the tray and the arm into it."""
+        if self._p is not None:
+            self._p.disconnect()
+        self._p = BulletClient(connection_mode=pybullet.GUI if self.spec.gui else pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._p.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
         self._p.setGravity(0, 0, -9.81)
         self._p.setTimeStep(TIMESTEP_S)
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
         self.arm = KukaArm(self._p)
-        self.kinematics = ArmKinematics()
-        self.camera = Camera(self._p, spec.image_size)
-        self._cache = ObjectCache(self._p, max(spec.object_cache_size, spec.num_objects))
+        self.camera = Camera(self._p, self.spec.image_size)
+        self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects))
         self.floor_z_m = self._measure_floor_z()
-        home_target = np.array([*TRAY_CENTRE_XY_M, self.floor_z_m + HOME_HEIGHT_M])
-        self.home_rad = self.kinematics.solve(home_target, HOME_GUESS_RAD, (0, 1, 3))
-        self.objects: list[int] = []
-        self.object_rest_z_m = np.zeros(spec.num_objects)
         self._snapshot: int | None = None
         self._snapshot_bodies: tuple[int, ...] = ()
 
@@ -90,6 +100,8 @@ class ArmScene:
     def reset(self, rng: np.random.Generator) -> None:
         """Start an episode: arm at `home_rad`, fresh objects at random poses in the tray."""
         picks = rng.choice(len(self._urdfs), size=self.spec.num_objects)
+        if self._cache.loads >= REBUILD_AFTER_LOADS:
+            self._build_world()
         self.objects = self._cache.load([self._urdfs[i] for i in picks])
         self._restore_snapshot()
         self._cache.activate(self.objects)

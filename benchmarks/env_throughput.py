@@ -1,0 +1,202 @@
+"""Env throughput: steps per second with random actions, resets included; where the time goes; memory.
+
+    python benchmarks/env_throughput.py                 # everything, writes results/speed/
+    python benchmarks/env_throughput.py --seconds 5 --no-memory
+
+Throughput runs the ParallelEnv (3 joints, `object_set` train, one object, `max_cycles` 100)
+with uniformly random per-joint actions in 1 and 2 processes (spawned, each its own env,
+started together; the figure is the sum of the per-process rates). The split runs one process
+with timers around the physics of the actions, the render, the automatic grasp and the reset;
+what is left is Python overhead. The memory check steps 20,000 times with a reset every 20 steps
+(1,000 resets) and reports the growth of resident memory after the first 100 steps.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import sys
+import time
+from collections import defaultdict
+
+import numpy as np
+
+ENV_KWARGS = {"num_joints": 3, "object_set": "train", "num_objects": 1, "max_cycles": 100}
+
+
+def _random_actions(env, rng: np.random.Generator) -> dict:
+    return {a: int(rng.integers(env.config.actions_per_joint)) for a in env.agents}
+
+
+def _worker(obs_type: str, image_size: int, seconds: float, seed: int, ready, start, results):
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    env = ArmGraspEnv(obs_type=obs_type, image_size=image_size, **ENV_KWARGS)
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    ready.put(os.getpid())
+    start.wait()
+    steps = episodes = 0
+    began = time.perf_counter()
+    while (elapsed := time.perf_counter() - began) < seconds:
+        env.step(_random_actions(env, rng))
+        steps += 1
+        if not env.agents:
+            episodes += 1
+            env.reset()
+    results.put({"steps": steps, "episodes": episodes, "seconds": elapsed})
+
+
+def throughput(obs_type: str, image_size: int, processes: int, seconds: float) -> dict:
+    """Steps per second of `processes` spawned envs running at once (sum of their rates)."""
+    context = multiprocessing.get_context("spawn")
+    ready, results, start = context.Queue(), context.Queue(), context.Event()
+    workers = [context.Process(target=_worker, args=(obs_type, image_size, seconds, 100 + k,
+                                                     ready, start, results))
+               for k in range(processes)]
+    for worker in workers:
+        worker.start()
+    for _ in workers:
+        ready.get()
+    start.set()
+    rows = [results.get() for _ in workers]
+    for worker in workers:
+        worker.join()
+    rate = sum(r["steps"] / r["seconds"] for r in rows)
+    return {"obs_type": obs_type, "image_size": image_size, "processes": processes,
+            "steps_per_s": round(rate, 1), "steps": sum(r["steps"] for r in rows),
+            "episodes": sum(r["episodes"] for r in rows), "seconds": seconds}
+
+
+class _ExclusiveTimers:
+    """Wall time per category, each call charged to the innermost timed category only."""
+
+    def __init__(self):
+        self.seconds = defaultdict(float)
+        self._stack: list[list] = []
+
+    def wrap(self, category: str, function):
+        def timed(*args, **kwargs):
+            frame = [category, time.perf_counter(), 0.0]
+            self._stack.append(frame)
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self._stack.pop()
+                total = time.perf_counter() - frame[1]
+                self.seconds[category] += total - frame[2]
+                if self._stack:
+                    self._stack[-1][2] += total
+        return timed
+
+
+def cost_split(obs_type: str, image_size: int, seconds: float) -> dict:
+    """Milliseconds per step spent in physics, render, grasp, reset and Python (one process)."""
+    import marl_arm.envs.arm_grasp as arm_grasp_module
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    timers = _ExclusiveTimers()
+    original_grasp = arm_grasp_module.attempt_grasp
+    arm_grasp_module.attempt_grasp = timers.wrap("grasp", original_grasp)
+    try:
+        env = ArmGraspEnv(obs_type=obs_type, image_size=image_size, **ENV_KWARGS)
+        scene = env.scene
+        scene.step = timers.wrap("physics", scene.step)
+        scene.render = timers.wrap("render", scene.render)
+        scene.reset = timers.wrap("reset", scene.reset)
+        rng = np.random.default_rng(0)
+        env.reset(seed=0)
+        timers.seconds.clear()
+        steps, began = 0, time.perf_counter()
+        while time.perf_counter() - began < seconds:
+            env.step(_random_actions(env, rng))
+            steps += 1
+            if not env.agents:
+                env.reset()
+        total = time.perf_counter() - began
+    finally:
+        arm_grasp_module.attempt_grasp = original_grasp
+    split = {k: 1000 * v / steps for k, v in timers.seconds.items()}
+    split["python"] = 1000 * total / steps - sum(split.values())
+    return {"obs_type": obs_type, "image_size": image_size, "steps": steps,
+            "ms_per_step": {k: round(v, 3) for k, v in sorted(split.items())},
+            "total_ms_per_step": round(1000 * total / steps, 3)}
+
+
+def memory_growth(obs_type: str, image_size: int, steps: int = 20_000,
+                  reset_every: int = 20) -> dict:
+    """Resident memory growth (MB) over `steps` steps with a reset every `reset_every` steps."""
+    import psutil
+
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    env = ArmGraspEnv(obs_type=obs_type, image_size=image_size, **ENV_KWARGS)
+    rng = np.random.default_rng(0)
+    process = psutil.Process()
+    resets = 0
+    baseline = None
+    env.reset(seed=0)
+    for step in range(1, steps + 1):
+        if not env.agents or step % reset_every == 0:
+            env.reset()
+            resets += 1
+        env.step(_random_actions(env, rng))
+        if step == 100:
+            baseline = process.memory_info().rss
+    growth = (process.memory_info().rss - baseline) / 2**20
+    return {"obs_type": obs_type, "steps": steps, "resets": resets,
+            "rss_growth_mb": round(growth, 1)}
+
+
+def main() -> None:
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.provenance import provenance
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=20.0, help="seconds per measurement")
+    parser.add_argument("--image-size", type=int, default=64, help="pixel observation size")
+    parser.add_argument("--no-memory", action="store_true", help="skip the memory check")
+    parser.add_argument("--out", default="results/speed", help="folder for the results")
+    args = parser.parse_args()
+    rows = [throughput(obs, args.image_size, procs, args.seconds)
+            for obs in ("pixels", "state") for procs in (1, 2)]
+    for row in rows:
+        print(row, flush=True)
+    splits = [cost_split(obs, args.image_size, args.seconds) for obs in ("pixels", "state")]
+    for split in splits:
+        print(split, flush=True)
+    memory = None if args.no_memory else memory_growth("pixels", args.image_size)
+    print(memory)
+    record = {"command": "python " + " ".join(sys.argv), "env_kwargs": ENV_KWARGS,
+              "throughput": rows, "cost_split": splits, "memory": memory, **provenance()}
+    write_json_atomic(os.path.join(args.out, "env_throughput.json"), record)
+    write_text_atomic(os.path.join(args.out, "env_throughput.md"), _markdown(record))
+
+
+def _markdown(record: dict) -> str:
+    by = {(r["obs_type"], r["processes"]): r["steps_per_s"] for r in record["throughput"]}
+    lines = ["# Env throughput", "", f"`{record['command']}` on {record['machine']['cpu']} "
+             f"({record['machine']['usable_cores']} cores), commit `{record['git_commit']}`, "
+             f"{record['utc']}.", "",
+             "| observation | 1 process (steps/s) | 2 processes (steps/s) | scaling |",
+             "|---|---|---|---|"]
+    for obs in ("pixels", "state"):
+        one, two = by[(obs, 1)], by[(obs, 2)]
+        lines.append(f"| {obs} | {one} | {two} | {two / one:.2f}x |")
+    lines += ["", "| observation | " + " | ".join(f"{k} (ms/step)" for k in
+                                                  record["cost_split"][0]["ms_per_step"]) +
+              " | total |", "|---" * (len(record["cost_split"][0]["ms_per_step"]) + 2) + "|"]
+    for split in record["cost_split"]:
+        cells = " | ".join(str(v) for v in split["ms_per_step"].values())
+        lines.append(f"| {split['obs_type']} | {cells} | {split['total_ms_per_step']} |")
+    if record["memory"]:
+        m = record["memory"]
+        lines += ["", f"Memory: {m['steps']} steps with {m['resets']} resets grew resident memory "
+                      f"by {m['rss_growth_mb']} MB ({m['obs_type']})."]
+    versions = ", ".join(f"{k} {v}" for k, v in record["versions"].items() if v)
+    return "\n".join(lines + ["", f"Versions: {versions}.", ""])
+
+
+if __name__ == "__main__":
+    main()

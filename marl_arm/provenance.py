@@ -1,0 +1,57 @@
+"""Where a figure came from: the machine, the package versions and the git commit."""
+from __future__ import annotations
+
+import datetime
+import importlib.metadata
+import os
+import platform
+import subprocess
+
+PACKAGES = ("marl-arm", "pybullet", "numpy", "gymnasium", "pettingzoo", "torch", "torchrl",
+            "tensordict", "supersuit")
+
+
+def machine_info() -> dict:
+    """CPU model, logical cores, memory (GiB), OS and Python of this machine."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as stream:
+            cpu = next(line.split(":", 1)[1].strip() for line in stream
+                       if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    memory_gib = None
+    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+        memory_gib = round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1)
+    return {"cpu": cpu, "logical_cores": os.cpu_count(), "usable_cores": len(os.sched_getaffinity(0)),
+            "memory_gib": memory_gib, "os": platform.platform(), "python": platform.python_version()}
+
+
+def package_versions() -> dict:
+    """Installed versions of the packages the figures depend on (None when absent)."""
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def git_commit() -> str | None:
+    """The commit of the working tree, with `-dirty` when it has uncommitted changes."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                                text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return commit + ("-dirty" if dirty.strip() else "")
+
+
+def provenance() -> dict:
+    """Everything above plus the UTC time, for `meta` blocks beside results."""
+    return {"machine": machine_info(), "versions": package_versions(), "git_commit": git_commit(),
+            "utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
