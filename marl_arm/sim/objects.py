@@ -32,6 +32,7 @@ class ObjectCache:
         self._bodies: OrderedDict[str, int] = OrderedDict()
         self._mass_kg: dict[int, float] = {}
         self._rgba: dict[int, list[tuple[int, tuple]]] = {}
+        self._active: set[int] = set()
 
     def load(self, urdf_paths: list[str]) -> list[int]:
         """Bodies for `urdf_paths`, loading (parked) any not cached, evicting the stalest."""
@@ -51,7 +52,14 @@ class ObjectCache:
         return [self._bodies[path] for path in urdf_paths]
 
     def activate(self, bodies: list[int]) -> None:
-        """Make parked `bodies` dynamic and visible again (they stay parked: place them next)."""
+        """Park the bodies of the last episode, and make `bodies` dynamic and visible again.
+
+        The activated bodies stay where they were parked: place them next.
+        """
+        for body in self._active - set(bodies):
+            if body in self._mass_kg:
+                self._park(body)
+        self._active = set(bodies)
         for body in bodies:
             self._p.changeDynamics(body, -1, mass=self._mass_kg[body])
             for link, rgba in self._rgba[body]:
