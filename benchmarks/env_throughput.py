@@ -148,6 +148,18 @@ def memory_growth(obs_type: str, image_size: int, steps: int = 20_000,
             "rss_growth_mb": round(growth, 1)}
 
 
+def kuka_diverse_reference(python: str, script: str, seconds: float) -> dict:
+    """Steps per second of pybullet's KukaDiverseObjectEnv (48x48, one object), run by `python`."""
+    import subprocess
+
+    output = subprocess.run([python, script, str(seconds), "48"], capture_output=True,
+                            text=True, check=True).stdout
+    rate = float(next(line.split("=")[1] for line in output.splitlines()
+                      if line.startswith("steps_per_s=")))
+    return {"env": "KukaDiverseObjectEnv", "image_size": 48, "steps_per_s": rate,
+            "command": f"{python} {script} {seconds} 48"}
+
+
 def main() -> None:
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     from marl_arm.atomic import write_json_atomic, write_text_atomic
@@ -158,7 +170,17 @@ def main() -> None:
     parser.add_argument("--image-size", type=int, default=64, help="pixel observation size")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory check")
     parser.add_argument("--out", default="results/speed", help="folder for the results")
+    parser.add_argument("--reference-python", default=None,
+                        help="python of a venv with gym 0.26 to time pybullet's own "
+                             "KukaDiverseObjectEnv beside ours (see ../shared/tools/README.md)")
+    parser.add_argument("--reference-script", default="../shared/tools/ref_kukadiverse.py",
+                        help="the KukaDiverseObjectEnv timing script")
     args = parser.parse_args()
+    reference = None
+    if args.reference_python:
+        reference = kuka_diverse_reference(args.reference_python, args.reference_script,
+                                           args.seconds)
+        print(reference, flush=True)
     rows = [throughput(obs, args.image_size, procs, args.seconds)
             for obs in ("pixels", "state") for procs in (1, 2)]
     for row in rows:
@@ -169,7 +191,8 @@ def main() -> None:
     memory = None if args.no_memory else memory_growth("pixels", args.image_size)
     print(memory)
     record = {"command": "python " + " ".join(sys.argv), "env_kwargs": ENV_KWARGS,
-              "throughput": rows, "cost_split": splits, "memory": memory, **provenance()}
+              "throughput": rows, "cost_split": splits, "memory": memory,
+              "kuka_diverse_reference": reference, **provenance()}
     write_json_atomic(os.path.join(args.out, "env_throughput.json"), record)
     write_text_atomic(os.path.join(args.out, "env_throughput.md"), _markdown(record))
 
@@ -184,11 +207,19 @@ def _markdown(record: dict) -> str:
     for obs in ("pixels", "state"):
         one, two = by[(obs, 1)], by[(obs, 2)]
         lines.append(f"| {obs} | {one} | {two} | {two / one:.2f}x |")
-    lines += ["", "| observation | " + " | ".join(f"{k} (ms/step)" for k in
-                                                  record["cost_split"][0]["ms_per_step"]) +
-              " | total |", "|---" * (len(record["cost_split"][0]["ms_per_step"]) + 2) + "|"]
+    reference = record.get("kuka_diverse_reference")
+    if reference:
+        ours = by[("pixels", 1)]
+        lines += ["", f"pybullet's KukaDiverseObjectEnv, same session, 48x48 pixels, one process: "
+                      f"{reference['steps_per_s']} steps/s; ours at {record['throughput'][0]['image_size']}"
+                      f"x{record['throughput'][0]['image_size']} pixels is "
+                      f"{ours / reference['steps_per_s']:.1f}x faster."]
+    parts = sorted({k for split in record["cost_split"] for k in split["ms_per_step"]})
+    lines += ["", "Cost split, one process, ms per step (resets and grasps amortised):", "",
+              "| observation | " + " | ".join(parts) + " | total |",
+              "|---" * (len(parts) + 2) + "|"]
     for split in record["cost_split"]:
-        cells = " | ".join(str(v) for v in split["ms_per_step"].values())
+        cells = " | ".join(str(split["ms_per_step"].get(k, 0.0)) for k in parts)
         lines.append(f"| {split['obs_type']} | {cells} | {split['total_ms_per_step']} |")
     if record["memory"]:
         m = record["memory"]

@@ -1,0 +1,86 @@
+"""`marl-arm demo`: the three reference controllers on seeded episodes, a table and a filmstrip."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from marl_arm.atomic import write_json_atomic
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.provenance import provenance
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """What `marl-arm demo` runs."""
+
+    episodes: int = field(default=20, metadata={"help": "episodes per controller"})
+    object_set: str = field(default="cube", metadata={"help": "train, test or cube"})
+    num_joints: int = field(default=3, metadata={"help": "agents, one per joint (2..7)"})
+    seed: int = field(default=10_000, metadata={"help": "seed of the first episode"})
+    out: str = field(default="runs/demo", metadata={"help": "folder for summary and filmstrip"})
+
+    def __post_init__(self):
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be at least 1, got {self.episodes}")
+
+
+def run_demo(config: DemoConfig) -> dict:
+    """Evaluate random, preset and scripted controllers; print a table; save JSON and a PNG."""
+    from baselines import POLICIES, evaluate_policy
+
+    env = ArmGraspEnv(obs_type="state", object_set=config.object_set,
+                      num_joints=config.num_joints)
+    seeds = range(config.seed, config.seed + config.episodes)
+    rows = {}
+    for name in tqdm(POLICIES, desc="controllers", unit="controller"):
+        stats = evaluate_policy(POLICIES[name](), env, seeds)
+        low, high = stats.wilson_interval()
+        rows[name] = {"success_rate": stats.success_rate, "ci95": [low, high],
+                      "mean_success_steps": stats.mean_success_steps,
+                      "seconds_per_episode": stats.seconds / config.episodes}
+    print(f"\n{config.episodes} episodes on object_set={config.object_set!r}, "
+          f"num_joints={config.num_joints}, seeds {config.seed}..{config.seed + config.episodes - 1}")
+    print(f"{'controller':<10} {'success':>8} {'95% CI':>14} {'steps':>6}")
+    for name, row in rows.items():
+        print(f"{name:<10} {row['success_rate']:>8.2f} "
+              f"{'[%.2f, %.2f]' % tuple(row['ci95']):>14} {row['mean_success_steps']:>6.1f}")
+    filmstrip = save_filmstrip(config, os.path.join(config.out, "scripted_episode.png"))
+    summary = {"config": vars(config), "controllers": rows, **provenance()}
+    write_json_atomic(os.path.join(config.out, "summary.json"), summary)
+    print(f"saved {filmstrip} and {os.path.join(config.out, 'summary.json')}")
+    return summary
+
+
+def save_filmstrip(config: DemoConfig, path: str, frames: int = 8) -> str:
+    """One scripted episode as a row of camera frames, saved as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from baselines import ScriptedIKPolicy
+
+    env = ArmGraspEnv(obs_type="pixels", object_set=config.object_set, image_size=128,
+                      num_joints=config.num_joints)
+    observations, _ = env.reset(seed=config.seed)
+    images, policy, info = [observations["joint_0"]], ScriptedIKPolicy(), {}
+    while env.agents:
+        observations, _, _, _, infos = env.step(policy.act(env))
+        images.append(observations["joint_0"])
+        info = infos["joint_0"]
+    picks = np.linspace(0, len(images) - 1, min(frames, len(images))).round().astype(int)
+    figure, axes = plt.subplots(1, len(picks), figsize=(2 * len(picks), 2.4))
+    for axis, index in zip(np.atleast_1d(axes), picks):
+        axis.imshow(images[index])
+        axis.set_title(f"step {index}", fontsize=9)
+        axis.axis("off")
+    figure.suptitle(f"scripted controller, seed {config.seed}: "
+                    f"{'lifted' if info.get('is_success') else 'missed'} "
+                    f"({info.get('lift_height', 0.0):.2f} m) in {len(images) - 1} steps")
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    figure.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(figure)
+    return path
