@@ -38,7 +38,7 @@ class EpisodeStats:
         n, p = len(self.successes), self.success_rate
         centre = (p + z * z / (2 * n)) / (1 + z * z / n)
         half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-        return float(centre - half), float(centre + half)
+        return max(0.0, float(centre - half)), min(1.0, float(centre + half))
 
 
 def evaluate_policy(policy, env: ArmGraspEnv, seeds) -> EpisodeStats:

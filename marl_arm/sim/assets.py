@@ -16,6 +16,8 @@ ARM_SDF = "kuka_iiwa/kuka_with_gripper2.sdf"
 TRAY_URDF = "tray/traybox.urdf"
 CUBE_URDF = "cube_small.urdf"
 OBJECT_SETS = ("train", "test", "cube")
+# The cube's URDF is white, which the camera barely tells from the steel tray floor.
+CUBE_RGBA = (0.85, 0.15, 0.1, 1.0)
 
 
 @functools.lru_cache(maxsize=None)

@@ -23,11 +23,13 @@ class ObjectCache:
     Args:
         client: the scene's `BulletClient`.
         capacity: most bodies kept loaded (at least the objects placed per episode).
+        rgba: colour given to every loaded body, or None to keep the URDF's.
     """
 
-    def __init__(self, client, capacity: int):
+    def __init__(self, client, capacity: int, rgba: tuple | None = None):
         self._p = client
         self.capacity = int(capacity)
+        self._colour = rgba
         self.loads = 0
         self._bodies: OrderedDict[str, int] = OrderedDict()
         self._mass_kg: dict[int, float] = {}
@@ -77,7 +79,8 @@ class ObjectCache:
     def _load(self, path: str) -> None:
         body = self._p.loadURDF(path, basePosition=(0.0, 0.0, PARK_Z_M))
         self._mass_kg[body] = self._p.getDynamicsInfo(body, -1)[0]
-        self._rgba[body] = [(shape[1], shape[7]) for shape in self._p.getVisualShapeData(body)]
+        self._rgba[body] = [(shape[1], self._colour or shape[7])
+                            for shape in self._p.getVisualShapeData(body)]
         self._bodies[path] = body
         self.loads += 1
         self._park(body)

@@ -16,7 +16,7 @@ import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
 from marl_arm.sim.arm import KukaArm
-from marl_arm.sim.assets import TRAY_URDF, object_urdfs
+from marl_arm.sim.assets import CUBE_RGBA, TRAY_URDF, object_urdfs
 from marl_arm.sim.camera import Camera
 from marl_arm.sim.kinematics import ArmKinematics, wrist_down
 from marl_arm.sim.objects import ObjectCache, sample_tray_positions
@@ -84,7 +84,8 @@ class ArmScene:
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
         self.arm = KukaArm(self._p)
         self.camera = Camera(self._p, self.spec.image_size)
-        self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects))
+        self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects),
+                                  CUBE_RGBA if self.spec.object_set == "cube" else None)
         self.floor_z_m = self._measure_floor_z()
         self._snapshot: int | None = None
         self._snapshot_bodies: tuple[int, ...] = ()
