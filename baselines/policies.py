@@ -35,7 +35,7 @@ class RandomPolicy:
         self.seed = seed
         self._seeded: set[int] = set()
 
-    def act(self, env: ArmGraspEnv) -> dict:
+    def act(self, env: ArmGraspEnv, observations: dict | None = None) -> dict:
         if id(env) not in self._seeded:
             for k, agent in enumerate(env.possible_agents):
                 env.action_space(agent).seed(self.seed + k)
@@ -55,7 +55,7 @@ class ScriptedIKPolicy:
     def __init__(self):
         self._near_steps = 0
 
-    def act(self, env: ArmGraspEnv) -> dict:
+    def act(self, env: ArmGraspEnv, observations: dict | None = None) -> dict:
         scene = env.scene
         grasp_point = scene.arm.grasp_point()
         objects = scene.object_positions()
@@ -89,7 +89,7 @@ class PresetProgramPolicy:
     def __init__(self):
         self._program_rad: np.ndarray | None = None
 
-    def act(self, env: ArmGraspEnv) -> dict:
+    def act(self, env: ArmGraspEnv, observations: dict | None = None) -> dict:
         if self._program_rad is None:
             scene = env.scene
             goal = np.array([*env.tray_centre_xy_m, scene.floor_z_m + TRIGGER_HEIGHT_M

@@ -1,4 +1,10 @@
-"""Seeded evaluation of a policy over whole episodes."""
+"""Seeded evaluation of any policy over whole episodes of the ParallelEnv.
+
+A policy is an object with `act(env, observations) -> {agent: action}`: the reference controllers
+of `baselines/` read privileged state from `env`, learned policies read `observations` (what the
+last `reset`/`step` returned). The single-agent faces are the same simulation, so every policy is
+evaluated on the `ArmGraspEnv` it would drive.
+"""
 from __future__ import annotations
 
 import time
@@ -17,11 +23,18 @@ class EpisodeStats:
         successes: per episode, whether an object was lifted, shape (episodes,).
         steps: per episode, steps taken, shape (episodes,).
         seconds: wall clock of the whole batch, seconds.
+        seeds: the episodes' seeds, shape (episodes,).
     """
 
     successes: np.ndarray
     steps: np.ndarray
     seconds: float
+    seeds: np.ndarray
+
+    @property
+    def seconds_per_task(self) -> float:
+        """Average wall clock of one episode, seconds."""
+        return self.seconds / len(self.successes)
 
     @property
     def success_rate(self) -> float:
@@ -42,15 +55,16 @@ class EpisodeStats:
 
 
 def evaluate_policy(policy, env: ArmGraspEnv, seeds) -> EpisodeStats:
-    """Run one episode per seed with `policy.act(env)`; returns their `EpisodeStats`."""
-    successes, steps = [], []
+    """Run one episode per seed with `policy.act(env, observations)`; returns `EpisodeStats`."""
+    successes, steps, seeds = [], [], [int(s) for s in seeds]
     start = time.perf_counter()
     for seed in seeds:
-        env.reset(seed=int(seed))
+        observations, _ = env.reset(seed=seed)
         info, count = {}, 0
         while env.agents:
-            _, _, _, _, infos = env.step(policy.act(env))
+            observations, _, _, _, infos = env.step(policy.act(env, observations))
             info, count = infos[env.possible_agents[0]], count + 1
         successes.append(bool(info["is_success"]))
         steps.append(count)
-    return EpisodeStats(np.array(successes), np.array(steps), time.perf_counter() - start)
+    return EpisodeStats(np.array(successes), np.array(steps), time.perf_counter() - start,
+                        np.array(seeds))

@@ -1,0 +1,81 @@
+"""Feature extractors: an MLP for state vectors, a small CNN and ResNet-18/34/50 for images.
+
+Images arrive as the env gives them, uint8 of shape (..., H, W, 3); encoders scale them to [0, 1]
+and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
+"""
+from __future__ import annotations
+
+import torch
+import torchvision
+from torch import nn
+
+ENCODERS = ("mlp", "cnn", "resnet18", "resnet34", "resnet50")
+IMAGE_ENCODERS = ENCODERS[1:]
+
+
+class _FlattenBatch(nn.Module):
+    """Apply `body` to inputs with any number of leading batch dimensions."""
+
+    def __init__(self, body: nn.Module, event_dims: int, features: int, image: bool):
+        super().__init__()
+        self.body, self.event_dims, self.features, self.image = body, event_dims, features, image
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        batch = x.shape[:x.dim() - self.event_dims]
+        x = x.reshape(-1, *x.shape[x.dim() - self.event_dims:])
+        if self.image:
+            x = x.permute(0, 3, 1, 2).float().div(255.0)
+        return self.body(x).reshape(*batch, self.features)
+
+
+def _mlp(in_features: int, hidden: int) -> nn.Module:
+    return nn.Sequential(nn.Linear(in_features, hidden), nn.ReLU(),
+                         nn.Linear(hidden, hidden), nn.ReLU())
+
+
+def _small_cnn(size: int) -> tuple[nn.Module, int]:
+    convs = nn.Sequential(nn.Conv2d(3, 32, 5, stride=2), nn.ReLU(),
+                          nn.Conv2d(32, 64, 5, stride=2), nn.ReLU(),
+                          nn.Conv2d(64, 64, 3, stride=2), nn.ReLU(), nn.Flatten())
+    with torch.no_grad():
+        flat = convs(torch.zeros(1, 3, size, size)).shape[-1]
+    return nn.Sequential(convs, nn.Linear(flat, 256), nn.ReLU()), 256
+
+
+def _resnet(name: str) -> tuple[nn.Module, int]:
+    """torchvision's ResNet, untrained, its 7x7 stride-2 stem replaced by a 3x3 stride-1 one.
+
+    With the max-pool kept, a 64x64 image reaches the first residual stage at 32x32, as a CIFAR
+    image does in the CIFAR ResNets (ImageNet's stem would leave 16x16).
+    """
+    net = getattr(torchvision.models, name)(weights=None)
+    net.conv1 = nn.Conv2d(3, 64, kernel_size=3, stride=1, padding=1, bias=False)
+    features = net.fc.in_features
+    net.fc = nn.Identity()
+    return net, features
+
+
+def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256) -> _FlattenBatch:
+    """The encoder `name` for observations of shape `obs_shape`; `.features` is its output size."""
+    if name not in ENCODERS:
+        raise ValueError(f"model must be one of {ENCODERS}, got {name!r}")
+    is_image = len(obs_shape) == 3
+    if is_image != (name in IMAGE_ENCODERS):
+        kind = "an image" if is_image else "a state vector"
+        raise ValueError(f"model {name!r} cannot encode {kind} of shape {obs_shape}; use "
+                         f"{'one of ' + str(IMAGE_ENCODERS) if is_image else 'mlp'}")
+    if name == "mlp":
+        return _FlattenBatch(_mlp(obs_shape[0], hidden), 1, hidden, image=False)
+    body, features = _small_cnn(obs_shape[0]) if name == "cnn" else _resnet(name)
+    return _FlattenBatch(body, 3, features, image=True)
+
+
+def parameter_count(module: nn.Module) -> int:
+    """Number of parameters of `module`."""
+    return sum(p.numel() for p in module.parameters())
+
+
+def parameter_megabytes(module: nn.Module) -> float:
+    """Memory of `module`'s parameters and buffers, MB (2**20 bytes)."""
+    tensors = list(module.parameters()) + list(module.buffers())
+    return sum(t.numel() * t.element_size() for t in tensors) / 2**20

@@ -1,0 +1,220 @@
+"""The training loop shared by every algorithm: env -> policy -> collector -> buffer -> loss.
+
+A run directory holds `config.json`, `metrics.jsonl`, `tensorboard/`, `checkpoint.pt` (written
+atomically at every evaluation) and `final_eval.json`. Starting a run in a directory that holds a
+checkpoint needs `resume=True`, which continues from its counters.
+"""
+from __future__ import annotations
+
+import functools
+import json
+import os
+import random
+import time
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
+from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, PrioritizedSampler, RandomSampler,
+                          TensorDictReplayBuffer)
+from tqdm import tqdm
+
+from marl_arm.atomic import write_json_atomic
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.evaluation import evaluate_policy
+from marl_arm.trainers.checkpoint import (CHECKPOINT_NAME, load_checkpoint, rng_state,
+                                          save_checkpoint, set_rng_state)
+from marl_arm.trainers.config import TrainConfig
+from marl_arm.trainers.env_factory import EnvKeys, make_env
+from marl_arm.trainers.learned_policy import LearnedPolicy
+from marl_arm.trainers.metrics import MetricsLog
+from marl_arm.trainers.policy_gradient import PolicyAgent
+from marl_arm.trainers.value_based import ValueAgent
+
+
+def build_agent(config: TrainConfig):
+    """The agent of `config.algo`, its specs read from a probe env."""
+    env = make_env(config)
+    agent = (ValueAgent if config.spec.family == "value" else PolicyAgent)(config, env)
+    env.close()
+    agent.loss.to(config.device)
+    return agent
+
+
+def _seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+class Trainer:
+    """Trains `config.algo` and evaluates it on seeds disjoint from training."""
+
+    def __init__(self, config: TrainConfig, resume: bool = False):
+        self.config = config
+        checkpoint_path = os.path.join(config.out, CHECKPOINT_NAME)
+        if os.path.exists(checkpoint_path) and not resume:
+            raise ValueError(f"{config.out} already holds a run; pass resume=True (--resume) "
+                             f"to continue it, or choose another out directory")
+        _seed_everything(config.seed)
+        self.agent = build_agent(config)
+        self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)
+        self.buffer = self._make_buffer()
+        self.counters = {"frames": 0, "updates": 0, "batches": 0,
+                         "next_eval": config.eval_every, "wall_s": 0.0}
+        if resume and os.path.exists(checkpoint_path):
+            self._restore(load_checkpoint(checkpoint_path))
+        write_json_atomic(os.path.join(config.out, "config.json"), config.to_dict())
+        self.metrics = MetricsLog(config.out)
+        self.metrics.truncate_after(self.counters["frames"])
+        self.eval_env = ArmGraspEnv(**config.env_kwargs())
+        self.keys = self.agent.keys
+        self.last_eval: dict | None = None
+
+    # -- pieces -------------------------------------------------------------------------
+    def _make_buffer(self) -> TensorDictReplayBuffer | None:
+        config = self.config
+        if config.spec.family != "value" or not config.replay:
+            return None
+        storage_class = LazyMemmapStorage if config.memmap else LazyTensorStorage
+        storage = storage_class(config.buffer_size)
+        sampler = (PrioritizedSampler(config.buffer_size, alpha=0.6, beta=0.4)
+                   if config.prioritized else RandomSampler())
+        return TensorDictReplayBuffer(storage=storage, sampler=sampler,
+                                      batch_size=config.batch_size,
+                                      prefetch=config.prefetch or None,
+                                      priority_key="td_error")
+
+    def _make_collector(self):
+        config = self.config
+        offset = self.counters["batches"] * config.workers  # fresh episodes after a resume
+        env_fns = [functools.partial(make_env, config, offset + w) for w in range(config.workers)]
+        common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
+                  "policy_device": config.device, "storing_device": "cpu"}
+        if config.workers == 1:
+            return Collector(env_fns[0](), self.agent.collector_policy, **common)
+        collector_class = MultiAsyncCollector if config.async_collection else MultiSyncCollector
+        return collector_class(env_fns, self.agent.collector_policy, **common)
+
+    # -- learning -----------------------------------------------------------------------
+    def _learn(self, batch: TensorDictBase) -> dict:
+        data = self.agent.prepare(batch).reshape(-1)
+        config, losses = self.config, []
+        if config.spec.family == "policy":
+            for _ in range(config.ppo_epochs):
+                for index in torch.randperm(len(data)).split(config.batch_size):
+                    losses.append(self.agent.update(data[index].to(config.device),
+                                                    self.optimizer)["loss"])
+        elif self.buffer is not None:
+            self.buffer.extend(data)
+            if len(self.buffer) >= config.batch_size:
+                for _ in range(config.updates_per_batch):
+                    minibatch = self.buffer.sample().to(config.device)
+                    losses.append(self.agent.update(minibatch, self.optimizer)["loss"])
+                    if config.prioritized:
+                        self.buffer.update_tensordict_priority(minibatch)
+        else:
+            for _ in range(config.updates_per_batch):
+                index = torch.randint(len(data), (config.batch_size,))
+                losses.append(self.agent.update(data[index].to(config.device),
+                                                self.optimizer)["loss"])
+        self.counters["updates"] += len(losses)
+        return {"loss": float(np.mean(losses)) if losses else float("nan")}
+
+    def evaluate(self, episodes: int | None = None) -> dict:
+        """Success rate (with 95% CI), steps, time per task and policy time on eval seeds."""
+        config = self.config
+        episodes = episodes or config.eval_episodes
+        seeds = range(config.eval_seed, config.eval_seed + episodes)
+        policy = LearnedPolicy(self.agent.policy, self.keys, config)
+        stats = evaluate_policy(policy, self.eval_env, seeds)
+        low, high = stats.wilson_interval()
+        return {"success_rate": stats.success_rate, "success_ci95_low": low,
+                "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
+                "seconds_per_task": stats.seconds_per_task,
+                "policy_ms_per_step": policy.median_forward_ms(),
+                "episodes": episodes, "first_seed": config.eval_seed}
+
+    # -- the loop -----------------------------------------------------------------------
+    def run(self) -> dict:
+        """Train until `config.frames`; returns the final evaluation."""
+        config, counters = self.config, self.counters
+        collector = self._make_collector()
+        started = time.perf_counter() - counters["wall_s"]
+        bar = tqdm(total=config.frames, initial=counters["frames"], unit="frame",
+                   desc=f"{config.algo} seed {config.seed}", dynamic_ncols=True)
+        try:
+            for batch in collector:
+                if counters["frames"] >= config.frames:
+                    break
+                frames = batch.numel()
+                counters["frames"] += frames
+                counters["batches"] += 1
+                values = {**self._learn(batch), **self.agent.after_batch(frames)}
+                collector.update_policy_weights_()
+                counters["wall_s"] = time.perf_counter() - started
+                values["fps"] = counters["frames"] / max(counters["wall_s"], 1e-9)
+                self.metrics.write("train", counters["frames"], counters["wall_s"], values)
+                if counters["frames"] >= counters["next_eval"] or \
+                        counters["frames"] >= config.frames:
+                    self._evaluate_and_checkpoint(started)
+                bar.update(frames)
+                bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
+        finally:
+            bar.close()
+            collector.shutdown()
+        final = self.last_eval if self.last_eval is not None else self.evaluate()
+        write_json_atomic(os.path.join(config.out, "final_eval.json"),
+                          {"frames": counters["frames"], "wall_s": counters["wall_s"], **final})
+        self.metrics.close()
+        return final
+
+    def _evaluate_and_checkpoint(self, started: float) -> None:
+        counters = self.counters
+        self.last_eval = self.evaluate()
+        counters["wall_s"] = time.perf_counter() - started
+        self.metrics.write("eval", counters["frames"], counters["wall_s"], self.last_eval)
+        while counters["next_eval"] <= counters["frames"]:
+            counters["next_eval"] += self.config.eval_every
+        save_checkpoint(self.config.out, self._checkpoint_payload())
+
+    def _eval_label(self) -> str:
+        if self.last_eval is None:
+            return "-"
+        return f"{self.last_eval['success_rate']:.0%}"
+
+    # -- checkpoints --------------------------------------------------------------------
+    def _checkpoint_payload(self) -> dict:
+        return {"config": self.config.to_dict(), "counters": dict(self.counters),
+                "modules": {k: m.state_dict() for k, m in self.agent.modules().items()},
+                "optimizer": self.optimizer.state_dict(), "rng": rng_state(),
+                "buffer": self.buffer.state_dict() if self.buffer is not None else None,
+                "last_eval": self.last_eval}
+
+    def _restore(self, payload: dict) -> None:
+        saved = {k: v for k, v in payload["config"].items() if k not in ("out", "frames")}
+        current = {k: v for k, v in self.config.to_dict().items() if k not in ("out", "frames")}
+        if saved != current:
+            changed = sorted(k for k in saved if saved[k] != current.get(k))
+            raise ValueError(f"cannot resume: the checkpoint was made with other values of "
+                             f"{changed}")
+        for name, module in self.agent.modules().items():
+            module.load_state_dict(payload["modules"][name])
+        self.optimizer.load_state_dict(payload["optimizer"])
+        if self.buffer is not None and payload["buffer"] is not None:
+            self.buffer.load_state_dict(payload["buffer"])
+        self.counters = dict(payload["counters"])
+        self.last_eval = payload.get("last_eval")
+        set_rng_state(payload["rng"])
+
+
+def load_trained(run_dir: str):
+    """(config, agent) of a finished or checkpointed run, ready to evaluate."""
+    with open(os.path.join(run_dir, "config.json")) as stream:
+        config = TrainConfig(**json.load(stream))
+    agent = build_agent(config)
+    payload = load_checkpoint(run_dir)
+    for name, module in agent.modules().items():
+        module.load_state_dict(payload["modules"][name])
+    return config, agent
