@@ -1,7 +1,10 @@
 """The `marl-arm` command line.
 
-    marl-arm envs                      # the registered env ids and their spaces
-    marl-arm demo                      # the reference controllers on a few seeded episodes
+    marl-arm envs                                   # the registered env ids and their spaces
+    marl-arm demo                                   # the reference controllers, seeded
+    marl-arm train --algo vdn --frames 60000 --out runs/vdn
+    marl-arm train --algo vdn --frames 60000 --out runs/vdn --resume
+    marl-arm eval runs/vdn --episodes 100
 """
 from __future__ import annotations
 
@@ -33,9 +36,41 @@ def _add_dataclass_options(parser: argparse.ArgumentParser, config_class) -> Non
 
     for field in dataclasses.fields(config_class):
         flag = "--" + field.name.replace("_", "-")
-        parser.add_argument(flag, dest=field.name, type=type(field.default),
-                            default=field.default,
-                            help=f"{field.metadata.get('help', '')} (default: {field.default})")
+        help_text = f"{field.metadata.get('help', '')} (default: {field.default})"
+        if isinstance(field.default, bool):
+            parser.add_argument(flag, dest=field.name, action=argparse.BooleanOptionalAction,
+                                default=field.default, help=help_text)
+        else:
+            parser.add_argument(flag, dest=field.name, type=type(field.default),
+                                default=field.default, help=help_text)
+
+
+def _config_from(args: argparse.Namespace, config_class, skip=("command", "run")):
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(config_class)}
+    return config_class(**{k: v for k, v in vars(args).items() if k in names and k not in skip})
+
+
+def _train(args: argparse.Namespace) -> None:
+    from marl_arm.trainers import Trainer, TrainConfig
+
+    final = Trainer(_config_from(args, TrainConfig), resume=args.resume).run()
+    print(_format_eval(final))
+
+
+def _eval(args: argparse.Namespace) -> None:
+    from marl_arm.trainers.trainer import evaluate_run
+
+    print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
+
+
+def _format_eval(result: dict) -> str:
+    return (f"success {result['success_rate']:.1%} (95% CI {result['success_ci95_low']:.1%}"
+            f"..{result['success_ci95_high']:.1%}) over {result['episodes']} episodes from seed "
+            f"{result['first_seed']}; {result['mean_success_steps']:.1f} steps per success; "
+            f"{result['seconds_per_task']:.3f} s per task; policy "
+            f"{result['policy_ms_per_step']:.2f} ms per step")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,8 +81,19 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser("demo", help="run the reference controllers on seeded episodes "
                                             "and save a filmstrip of one")
     _add_dataclass_options(demo, DemoConfig)
-    demo.set_defaults(run=lambda args: run_demo(DemoConfig(**{
-        k: v for k, v in vars(args).items() if k not in ("command", "run")})))
+    demo.set_defaults(run=lambda args: run_demo(_config_from(args, DemoConfig)))
+    from marl_arm.trainers.config import TrainConfig
+
+    train = commands.add_parser("train", help="train one algorithm; the run directory gets "
+                                              "config.json, metrics, checkpoints")
+    _add_dataclass_options(train, TrainConfig)
+    train.add_argument("--resume", action="store_true",
+                       help="continue the run in --out from its checkpoint")
+    train.set_defaults(run=_train)
+    evaluate = commands.add_parser("eval", help="evaluate a run's checkpoint on held-out seeds")
+    evaluate.add_argument("run_dir", help="a run directory (or its checkpoint.pt)")
+    evaluate.add_argument("--episodes", type=int, default=100, help="episodes (default: 100)")
+    evaluate.set_defaults(run=_eval)
     return parser
 
 
@@ -55,7 +101,7 @@ def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
     try:
         args.run(args)
-    except (ValueError, TypeError) as error:
+    except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"marl-arm {args.command}: error: {error}", file=sys.stderr)
         sys.exit(2)
 

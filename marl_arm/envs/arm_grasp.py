@@ -6,7 +6,7 @@
 | Action space (each agent) | `Discrete(actions_per_joint)`: position-target increments evenly spaced in `[-delta, +delta]` rad; or `Box(-1, 1, (1,), float32)` times `delta` when `continuous=True` |
 | Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)`, the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`, see `marl_arm.envs.observations` |
 | State space | `Box(-inf, inf, (state_size,), float32)`: `state()`, the global state |
-| Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object when `reward_mode="shaped"` |
+| Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object (horizontal distance, and a quarter of the vertical) when `reward_mode="shaped"` |
 | Termination | after the automatic grasp (fingertips within 5 cm of the tray floor); truncation at `max_cycles` |
 | Info (each agent) | `is_success`, `lift_height` (m), `grasp_attempted`, `cycle` |
 
@@ -34,6 +34,7 @@ from marl_arm.sim.kinematics import wrist_down
 from marl_arm.sim.scene import TRAY_CENTRE_XY_M, ArmScene, SceneSpec
 
 RENDER_SIZE = 256
+VERTICAL_WEIGHT = 0.25
 
 
 class ArmGraspEnv(ParallelEnv):
@@ -147,10 +148,17 @@ class ArmGraspEnv(ParallelEnv):
         self._targets_rad = np.clip(targets, limits.lower_rad, limits.upper_rad)
 
     def _shaping_potential(self) -> float:
+        """-scale * (horizontal distance + VERTICAL_WEIGHT * vertical distance) to the nearest object.
+
+        Horizontal alignment is weighted four times vertical approach: with plain 3D distance,
+        diving is the quickest way to raise the potential, and a learner dives onto the floor
+        (ending the episode) before it has aligned over the object.
+        """
         if self.config.reward_mode != "shaped":
             return 0.0
         offsets = self.scene.object_positions() - self.scene.arm.grasp_point()
-        return -self.config.shaping_scale * float(np.linalg.norm(offsets, axis=1).min())
+        distance = np.linalg.norm(offsets[:, :2], axis=1) + VERTICAL_WEIGHT * np.abs(offsets[:, 2])
+        return -self.config.shaping_scale * float(distance.min())
 
     def _shaping_reward(self) -> float:
         previous, self._potential = self._potential, self._shaping_potential()

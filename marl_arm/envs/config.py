@@ -38,7 +38,10 @@ class ArmGraspConfig:
         success_height_m: lift above the rest height that counts as a success, metres.
         time_penalty: reward subtracted every step.
         shaping_scale: reward per metre of approach to the object in `"shaped"` mode.
-        gamma: discount used by the potential-based shaping term.
+        gamma: discount of the shaping term `gamma * phi(s') - phi(s)`. The default 1.0 makes it
+            a pure progress reward; below 1, `phi < 0` adds `(1 - gamma) * |phi|` every step, a
+            bonus for staying far from the object that bootstrapping at truncation turns into a
+            reason never to grasp (measured: DQN learned to hover away).
     """
 
     num_joints: int = 3
@@ -56,7 +59,7 @@ class ArmGraspConfig:
     success_height_m: float = 0.1
     time_penalty: float = 0.01
     shaping_scale: float = 1.0
-    gamma: float = 0.99
+    gamma: float = 1.0
 
     def __post_init__(self):
         _check_int("num_joints", self.num_joints, 2, MAX_JOINTS)

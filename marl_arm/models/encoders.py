@@ -28,8 +28,21 @@ class _FlattenBatch(nn.Module):
         return self.body(x).reshape(*batch, self.features)
 
 
-def _mlp(in_features: int, hidden: int) -> nn.Module:
-    return nn.Sequential(nn.Linear(in_features, hidden), nn.ReLU(),
+class Standardize(nn.Module):
+    """(x - mean) / std with fixed statistics (buffers, so they travel with checkpoints)."""
+
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32).clamp_min(1e-3))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
+def _mlp(in_features: int, hidden: int, input_stats) -> nn.Module:
+    layers = [Standardize(*input_stats)] if input_stats is not None else []
+    return nn.Sequential(*layers, nn.Linear(in_features, hidden), nn.ReLU(),
                          nn.Linear(hidden, hidden), nn.ReLU())
 
 
@@ -55,8 +68,13 @@ def _resnet(name: str) -> tuple[nn.Module, int]:
     return net, features
 
 
-def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256) -> _FlattenBatch:
-    """The encoder `name` for observations of shape `obs_shape`; `.features` is its output size."""
+def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
+                 input_stats: tuple | None = None) -> _FlattenBatch:
+    """The encoder `name` for observations of shape `obs_shape`; `.features` is its output size.
+
+    `input_stats`, a (mean, std) pair of shape `obs_shape`, standardises state vectors first:
+    the state mixes radians with centimetre-scale offsets that decide a grasp.
+    """
     if name not in ENCODERS:
         raise ValueError(f"model must be one of {ENCODERS}, got {name!r}")
     is_image = len(obs_shape) == 3
@@ -65,7 +83,7 @@ def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256) -> _F
         raise ValueError(f"model {name!r} cannot encode {kind} of shape {obs_shape}; use "
                          f"{'one of ' + str(IMAGE_ENCODERS) if is_image else 'mlp'}")
     if name == "mlp":
-        return _FlattenBatch(_mlp(obs_shape[0], hidden), 1, hidden, image=False)
+        return _FlattenBatch(_mlp(obs_shape[0], hidden, input_stats), 1, hidden, image=False)
     body, features = _small_cnn(obs_shape[0]) if name == "cnn" else _resnet(name)
     return _FlattenBatch(body, 3, features, image=True)
 

@@ -16,9 +16,10 @@ from marl_arm.models.encoders import make_encoder
 class SingleNetwork(nn.Module):
     """Encoder then a linear head with `outputs` units."""
 
-    def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int):
+    def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int,
+                 input_stats: tuple | None = None):
         super().__init__()
-        self.encoder = make_encoder(model, obs_shape)
+        self.encoder = make_encoder(model, obs_shape, input_stats=input_stats)
         self.head = nn.Linear(self.encoder.features, outputs)
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
@@ -35,16 +36,19 @@ class JointNetwork(nn.Module):
         n_agents: number of agents m.
         share_params: one network for all agents (with their one-hot ids) or one each.
         shared_image: the agents' images are identical (this env's pixels), so encode one.
+        input_stats: (mean, std) of one agent's state observation, to standardise it.
     """
 
     def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int, n_agents: int,
-                 share_params: bool = True, shared_image: bool = False):
+                 share_params: bool = True, shared_image: bool = False,
+                 input_stats: tuple | None = None):
         super().__init__()
         self.n_agents, self.share_params = n_agents, share_params
         self.is_image = len(obs_shape) == 3
         self.shared_image = shared_image and self.is_image
         copies = 1 if share_params else n_agents
-        self.encoders = nn.ModuleList(make_encoder(model, obs_shape) for _ in range(copies))
+        self.encoders = nn.ModuleList(make_encoder(model, obs_shape, input_stats=input_stats)
+                                      for _ in range(copies))
         extra = n_agents if (share_params and self.is_image) else 0
         self.heads = nn.ModuleList(nn.Linear(self.encoders[0].features + extra, outputs)
                                    for _ in range(copies))

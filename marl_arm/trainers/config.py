@@ -50,6 +50,7 @@ class TrainConfig:
     delta: float = _opt(0.03, "largest joint-target increment per step, rad")
     continuous: bool = _opt(False, "continuous per-joint actions (ppo, ippo, mappo)")
     reward_mode: str = _opt("shaped", "sparse or shaped")
+    shaping_scale: float = _opt(5.0, "shaped mode: reward per metre of approach to the object")
     max_cycles: int = _opt(50, "steps before an episode is truncated")
     image_size: int = _opt(64, "pixel observation size")
     frames: int = _opt(60_000, "environment steps to train for")
@@ -97,6 +98,12 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not 0 <= self.seed < 1000:
+            raise ValueError(f"seed must be in [0, 999] (training episodes are seeded "
+                             f"seed * 1000 + worker), got {self.seed}")
+        if self.eval_seed < 1_000_000:
+            raise ValueError(f"eval_seed must be at least 1000000, above every training seed, "
+                             f"got {self.eval_seed}")
         if self.prefetch < 0:
             raise ValueError(f"prefetch must be >= 0, got {self.prefetch}")
         for name, allow_zero in (("lr", False), ("gamma", False), ("tau", False),
@@ -124,7 +131,7 @@ class TrainConfig:
                 "delta": self.delta, "continuous": self.continuous, "obs_type": self.obs_type,
                 "image_size": self.image_size, "object_set": self.object_set,
                 "max_cycles": self.max_cycles, "reward_mode": self.reward_mode,
-                "gamma": self.gamma}
+                "shaping_scale": self.shaping_scale}
 
     def env_config(self) -> ArmGraspConfig:
         return ArmGraspConfig(**self.env_kwargs())

@@ -20,8 +20,8 @@ GROUP = "joint"
 def make_env(config: TrainConfig, worker: int = 0) -> EnvBase:
     """A TorchRL env for `config`, seeded with `config.seed * 1000 + worker`.
 
-    Training seeds stay below `config.eval_seed` (validated), so training and evaluation
-    episodes never share a seed.
+    `TrainConfig` keeps training seeds below 1,000,000 and evaluation seeds above, so training
+    and evaluation episodes never share a seed.
     """
     kwargs = config.env_kwargs()
     if config.spec.face == "joint":

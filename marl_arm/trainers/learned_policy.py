@@ -45,7 +45,8 @@ class LearnedPolicy:
         self.forward_seconds.append(time.perf_counter() - start)
         agents = env.possible_agents
         if self.config.continuous:
-            return {a: action[k:k + 1].astype(np.float32) for k, a in enumerate(agents)}
+            per_joint = action.reshape(len(agents), 1).astype(np.float32)
+            return {a: per_joint[k] for k, a in enumerate(agents)}
         if self.config.spec.face == "single":
             action = decode_single(int(action), self.config.actions_per_joint, len(agents))
         return {a: int(action[k]) for k, a in enumerate(agents)}

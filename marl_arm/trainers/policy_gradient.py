@@ -17,6 +17,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.env_factory import GROUP, EnvKeys
+from marl_arm.trainers.normalization import observation_statistics
 
 
 class FactoredCategorical(torch.distributions.Independent):
@@ -65,8 +66,10 @@ class PolicyAgent:
         loss: `ClipPPOLoss` (it owns actor and critic parameters).
     """
 
-    def __init__(self, config: TrainConfig, env: EnvBase):
+    def __init__(self, config: TrainConfig, env: EnvBase, state_stats: tuple | None = None):
         self.config, self.keys = config, EnvKeys.of(env)
+        self.state_stats = state_stats
+        input_stats = observation_statistics(state_stats, config)
         self.joint = config.spec.face == "joint"
         prefix = (GROUP,) if self.joint else ()
         action_spec = env.full_action_spec_unbatched[self.keys.action]
@@ -79,9 +82,10 @@ class PolicyAgent:
         else:
             outputs, out_keys = per_agent * action_spec.space.n, [prefix + ("logits",)]
         if self.joint:
-            body = JointNetwork(config.model, agent_obs, outputs, m, config.share_params, True)
+            body = JointNetwork(config.model, agent_obs, outputs, m, config.share_params, True,
+                                input_stats)
         else:
-            body = SingleNetwork(config.model, agent_obs, outputs)
+            body = SingleNetwork(config.model, agent_obs, outputs, input_stats)
         if config.continuous:
             body = nn.Sequential(body, NormalParamExtractor())
             distribution, kwargs = TanhNormal, {"low": -1.0, "high": 1.0}
@@ -96,7 +100,7 @@ class PolicyAgent:
             distribution_class=distribution, distribution_kwargs=kwargs, return_log_prob=True)
         self.collector_policy = self.policy
         self.value_key = prefix + ("state_value",)
-        critic = self._make_critic(config, env, agent_obs)
+        critic = self._make_critic(config, env, agent_obs, input_stats)
         self.loss = ClipPPOLoss(self.policy, critic, clip_epsilon=config.clip_epsilon,
                                 entropy_coeff=config.entropy_coef, normalize_advantage=True,
                                 normalize_advantage_exclude_dims=(-2,) if self.joint else ())
@@ -109,17 +113,18 @@ class PolicyAgent:
         self.loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma,
                                        lmbda=config.gae_lambda)
 
-    def _make_critic(self, config: TrainConfig, env: EnvBase, agent_obs) -> ValueOperator:
+    def _make_critic(self, config: TrainConfig, env: EnvBase, agent_obs,
+                     input_stats) -> ValueOperator:
         if not self.joint:
-            return ValueOperator(SingleNetwork(config.model, agent_obs, 1),
+            return ValueOperator(SingleNetwork(config.model, agent_obs, 1, input_stats),
                                  in_keys=[self.keys.observation], out_keys=[self.value_key])
         if config.spec.centralised_critic:
             state_shape = tuple(env.observation_spec_unbatched["state"].shape)
-            return ValueOperator(_BroadcastToAgents(SingleNetwork("mlp", state_shape, 1),
-                                                    config.num_joints),
+            critic = SingleNetwork("mlp", state_shape, 1, self.state_stats)
+            return ValueOperator(_BroadcastToAgents(critic, config.num_joints),
                                  in_keys=["state"], out_keys=[self.value_key])
         return ValueOperator(JointNetwork(config.model, agent_obs, 1, config.num_joints,
-                                          config.share_params, True),
+                                          config.share_params, True, input_stats),
                              in_keys=[self.keys.observation], out_keys=[self.value_key])
 
     def prepare(self, batch: TensorDictBase) -> TensorDictBase:

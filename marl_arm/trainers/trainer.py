@@ -7,7 +7,6 @@ checkpoint needs `resume=True`, which continues from its counters.
 from __future__ import annotations
 
 import functools
-import json
 import os
 import random
 import time
@@ -29,14 +28,21 @@ from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.env_factory import EnvKeys, make_env
 from marl_arm.trainers.learned_policy import LearnedPolicy
 from marl_arm.trainers.metrics import MetricsLog
+from marl_arm.trainers.normalization import state_statistics
 from marl_arm.trainers.policy_gradient import PolicyAgent
 from marl_arm.trainers.value_based import ValueAgent
 
 
 def build_agent(config: TrainConfig):
-    """The agent of `config.algo`, its specs read from a probe env."""
+    """The agent of `config.algo`, its specs read from a probe env.
+
+    The state statistics come from a seeded random rollout (state observations, and the
+    centralised critic's `state()`); they are buffers of the networks, so checkpoints keep them.
+    """
     env = make_env(config)
-    agent = (ValueAgent if config.spec.family == "value" else PolicyAgent)(config, env)
+    needs_state = config.obs_type == "state" or config.spec.centralised_critic
+    stats = state_statistics(config) if needs_state else None
+    agent = (ValueAgent if config.spec.family == "value" else PolicyAgent)(config, env, stats)
     env.close()
     agent.loss.to(config.device)
     return agent
@@ -61,7 +67,7 @@ class Trainer:
         self.agent = build_agent(config)
         self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)
         self.buffer = self._make_buffer()
-        self.counters = {"frames": 0, "updates": 0, "batches": 0,
+        self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0,
                          "next_eval": config.eval_every, "wall_s": 0.0}
         if resume and os.path.exists(checkpoint_path):
             self._restore(load_checkpoint(checkpoint_path))
@@ -88,7 +94,7 @@ class Trainer:
 
     def _make_collector(self):
         config = self.config
-        offset = self.counters["batches"] * config.workers  # fresh episodes after a resume
+        offset = self.counters["starts"] * config.workers  # fresh episodes after a resume
         env_fns = [functools.partial(make_env, config, offset + w) for w in range(config.workers)]
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
                   "policy_device": config.device, "storing_device": "cpu"}
@@ -123,24 +129,16 @@ class Trainer:
         return {"loss": float(np.mean(losses)) if losses else float("nan")}
 
     def evaluate(self, episodes: int | None = None) -> dict:
-        """Success rate (with 95% CI), steps, time per task and policy time on eval seeds."""
-        config = self.config
-        episodes = episodes or config.eval_episodes
-        seeds = range(config.eval_seed, config.eval_seed + episodes)
-        policy = LearnedPolicy(self.agent.policy, self.keys, config)
-        stats = evaluate_policy(policy, self.eval_env, seeds)
-        low, high = stats.wilson_interval()
-        return {"success_rate": stats.success_rate, "success_ci95_low": low,
-                "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
-                "seconds_per_task": stats.seconds_per_task,
-                "policy_ms_per_step": policy.median_forward_ms(),
-                "episodes": episodes, "first_seed": config.eval_seed}
+        """Evaluate the current policy (see `evaluate_agent`)."""
+        return evaluate_agent(self.agent, self.config, episodes or self.config.eval_episodes,
+                              self.eval_env)
 
     # -- the loop -----------------------------------------------------------------------
     def run(self) -> dict:
         """Train until `config.frames`; returns the final evaluation."""
         config, counters = self.config, self.counters
         collector = self._make_collector()
+        counters["starts"] += 1
         started = time.perf_counter() - counters["wall_s"]
         bar = tqdm(total=config.frames, initial=counters["frames"], unit="frame",
                    desc=f"{config.algo} seed {config.seed}", dynamic_ncols=True)
@@ -211,10 +209,33 @@ class Trainer:
 
 def load_trained(run_dir: str):
     """(config, agent) of a finished or checkpointed run, ready to evaluate."""
-    with open(os.path.join(run_dir, "config.json")) as stream:
-        config = TrainConfig(**json.load(stream))
-    agent = build_agent(config)
+    run_dir = os.path.dirname(run_dir) if run_dir.endswith(".pt") else run_dir
     payload = load_checkpoint(run_dir)
+    config = TrainConfig(**payload["config"])
+    agent = build_agent(config)
     for name, module in agent.modules().items():
         module.load_state_dict(payload["modules"][name])
     return config, agent
+
+
+def evaluate_agent(agent, config: TrainConfig, episodes: int,
+                   env: ArmGraspEnv | None = None) -> dict:
+    """Success rate (95% Wilson CI), steps per success, time per task and policy time per step
+    of `agent`'s deterministic policy on `episodes` episodes seeded from `config.eval_seed`."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    env = env if env is not None else ArmGraspEnv(**config.env_kwargs())
+    policy = LearnedPolicy(agent.policy, agent.keys, config)
+    stats = evaluate_policy(policy, env, range(config.eval_seed, config.eval_seed + episodes))
+    low, high = stats.wilson_interval()
+    return {"success_rate": stats.success_rate, "success_ci95_low": low,
+            "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
+            "seconds_per_task": stats.seconds_per_task,
+            "policy_ms_per_step": policy.median_forward_ms(), "episodes": episodes,
+            "first_seed": config.eval_seed}
+
+
+def evaluate_run(run_dir: str, episodes: int) -> dict:
+    """Evaluate the checkpoint of `run_dir` on `episodes` held-out seeded episodes."""
+    config, agent = load_trained(run_dir)
+    return evaluate_agent(agent, config, episodes)

@@ -18,6 +18,7 @@ from torchrl.objectives.multiagent import QMixerLoss
 from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.env_factory import GROUP, EnvKeys
+from marl_arm.trainers.normalization import observation_statistics
 
 
 class ValueAgent:
@@ -29,8 +30,9 @@ class ValueAgent:
         loss: the TorchRL loss module (it owns the Q-network, targets and mixer).
     """
 
-    def __init__(self, config: TrainConfig, env: EnvBase):
+    def __init__(self, config: TrainConfig, env: EnvBase, state_stats: tuple | None = None):
         self.config, self.keys = config, EnvKeys.of(env)
+        input_stats = observation_statistics(state_stats, config)
         self.joint = config.spec.face == "joint"
         action_spec = env.full_action_spec_unbatched[self.keys.action]
         obs_shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
@@ -40,9 +42,10 @@ class ValueAgent:
         self.chosen_value_key = prefix + ("chosen_action_value",)
         if self.joint:
             network = JointNetwork(config.model, obs_shape[1:], n_actions, config.num_joints,
-                                   config.share_params, shared_image=True)
+                                   config.share_params, shared_image=True,
+                                   input_stats=input_stats)
         else:
-            network = SingleNetwork(config.model, obs_shape, n_actions)
+            network = SingleNetwork(config.model, obs_shape, n_actions, input_stats)
         q_module = TensorDictModule(network, in_keys=[self.keys.observation],
                                     out_keys=[self.action_value_key])
         value_module = QValueModule(
