@@ -14,7 +14,8 @@ from marl_arm.trainers.metrics import read_metrics
 from marl_arm.trainers.trainer import evaluate_run
 
 TINY = dict(frames=300, frames_per_batch=100, eval_every=200, eval_episodes=2, batch_size=32,
-            updates_per_batch=2, ppo_epochs=1, max_cycles=15, object_set="cube")
+            updates_per_batch=2, ppo_epochs=1, max_cycles=15, object_set="cube",
+            buffer_size=1000)
 
 
 def tiny(tmp_path, **changes) -> TrainConfig:
@@ -72,6 +73,12 @@ def test_resume_matches_an_uninterrupted_run(tmp_path):
     evals = [[(r["frames"], r["first_seed"], r["episodes"]) for r in read_metrics(out)
               if r["kind"] == "eval"] for out in (part.out, whole.out)]
     assert evals[0] == evals[1]
+
+
+def test_a_replay_buffer_too_big_for_memory_is_refused(tmp_path):
+    config = tiny(tmp_path, obs_type="pixels", model="cnn", buffer_size=10**9 // 100)
+    with pytest.raises(ValueError, match="buffer_size"):
+        Trainer(config)
 
 
 def test_a_run_directory_is_not_overwritten(tmp_path):

@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.envs.observations import state_size
 from marl_arm.evaluation import evaluate_policy
 from marl_arm.trainers.checkpoint import (CHECKPOINT_NAME, load_checkpoint, rng_state,
                                           save_checkpoint, set_rng_state)
@@ -83,6 +84,7 @@ class Trainer:
         config = self.config
         if config.spec.family != "value" or not config.replay:
             return None
+        self._check_buffer_fits()
         storage_class = LazyMemmapStorage if config.memmap else LazyTensorStorage
         storage = storage_class(config.buffer_size)
         sampler = (PrioritizedSampler(config.buffer_size, alpha=0.6, beta=0.4)
@@ -91,6 +93,25 @@ class Trainer:
                                       batch_size=config.batch_size,
                                       prefetch=config.prefetch or None,
                                       priority_key="td_error")
+
+    def _check_buffer_fits(self) -> None:
+        """Refuse a replay buffer that would not fit in memory (or on disk, with memmap)."""
+        import psutil
+
+        config = self.config
+        agents = config.num_joints if config.spec.face == "joint" else 1
+        if config.obs_type == "pixels":
+            observation_bytes = config.image_size ** 2 * 3
+        else:
+            observation_bytes = 4 * (state_size(1) + config.num_joints)
+        per_frame = 2 * agents * observation_bytes  # observation and next observation
+        needed = per_frame * config.buffer_size
+        room = (psutil.disk_usage(config.out if os.path.exists(config.out) else ".").free
+                if config.memmap else psutil.virtual_memory().available)
+        if needed > 0.8 * room:
+            raise ValueError(f"buffer_size {config.buffer_size} needs about {needed / 2**30:.1f} "
+                             f"GiB for observations, more than the {room / 2**30:.1f} GiB free; "
+                             f"lower --buffer-size" + ("" if config.memmap else " or use --memmap"))
 
     def _make_collector(self):
         config = self.config
