@@ -2,8 +2,9 @@
 
 Built once per instance; an episode reset only moves bodies (no `resetSimulation`; a URDF is
 loaded only when its object is not in the cache, and the client is rebuilt after
-`REBUILD_AFTER_LOADS` loads to bound pybullet's memory). Units: metres, radians, seconds. Picklable: a pickle carries the
-constructor arguments, and unpickling builds a fresh scene (the episode in flight is not carried).
+`REBUILD_AFTER_LOADS` loads to bound pybullet's memory). Units: metres, radians, seconds.
+Picklable: a pickle carries the constructor arguments, and unpickling builds a fresh scene (the
+episode in flight is not carried).
 """
 from __future__ import annotations
 
