@@ -47,7 +47,8 @@ def test_continuous_policy_gradient(tmp_path, algo):
 
 @pytest.mark.parametrize("changes", [dict(replay=False), dict(prioritized=True),
                                      dict(prefetch=2), dict(memmap=True),
-                                     dict(share_params=False, algo="vdn")])
+                                     dict(share_params=False, algo="vdn"),
+                                     dict(target_update_period=3, huber=False)])
 def test_replay_and_parameter_options(tmp_path, changes):
     final = Trainer(tiny(tmp_path, **{"algo": "dqn", **changes})).run()
     assert final["episodes"] == 2

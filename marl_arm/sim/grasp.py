@@ -46,8 +46,13 @@ def attempt_grasp(scene, couple_wrist: bool) -> GraspOutcome:
     """Run the whole grasp on `scene` (an `ArmScene`) and report how high the objects rose.
 
     `couple_wrist` keeps J5 pointing the gripper down during the vertical moves (true whenever
-    J5 is not an agent's joint).
+    J5 is not an agent's joint). Contacts are solved with the scene's precise setting.
     """
+    with scene.precise_contacts():
+        return _grasp(scene, couple_wrist)
+
+
+def _grasp(scene, couple_wrist: bool) -> GraspOutcome:
     arm, kin = scene.arm, scene.kinematics
     start = arm.joint_angles()
     above = arm.grasp_point()

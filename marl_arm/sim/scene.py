@@ -8,6 +8,7 @@ episode in flight is not carried).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass
 
@@ -33,6 +34,9 @@ OBJECT_CACHE_SIZE = 16
 # bounds that (about 10 ms to rebuild; the episode does not depend on it).
 REBUILD_AFTER_LOADS = 128
 DROP_CLEARANCE_M = 0.002
+# Free motion needs few solver iterations; the grasp (`precise_contacts`) uses pybullet's 50.
+MOTION_SOLVER_ITERATIONS = 20
+CONTACT_SOLVER_ITERATIONS = 50
 # The home pose puts the grasp point this high above the tray centre, gripper down; it is solved
 # with the reduced-chain IK from a bent-elbow guess at construction.
 HOME_HEIGHT_M = 0.20
@@ -79,7 +83,8 @@ class ArmScene:
             self._p.disconnect()
         self._p = BulletClient(connection_mode=pybullet.GUI if self.spec.gui else pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
-        self._p.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
+        self._p.setPhysicsEngineParameter(deterministicOverlappingPairs=1,
+                                          numSolverIterations=MOTION_SOLVER_ITERATIONS)
         self._p.setGravity(0, 0, -9.81)
         self._p.setTimeStep(TIMESTEP_S)
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
@@ -141,6 +146,19 @@ class ArmScene:
         self._p.resetBasePositionAndOrientation(
             body, (x, y, self.floor_z_m - bottom + DROP_CLEARANCE_M), orientation)
         self._p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0))
+
+    @contextlib.contextmanager
+    def precise_contacts(self):
+        """Solve contacts with `CONTACT_SOLVER_ITERATIONS` inside the block (the grasp).
+
+        At 20 iterations a well-placed cube was lifted in 92% of grasps instead of 100%; the
+        free motion between grasps runs at 20, 17% faster.
+        """
+        self._p.setPhysicsEngineParameter(numSolverIterations=CONTACT_SOLVER_ITERATIONS)
+        try:
+            yield
+        finally:
+            self._p.setPhysicsEngineParameter(numSolverIterations=MOTION_SOLVER_ITERATIONS)
 
     def step(self, substeps: int) -> None:
         """Advance the physics by `substeps` steps of `TIMESTEP_S`."""

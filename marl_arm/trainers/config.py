@@ -69,6 +69,8 @@ class TrainConfig:
     gamma: float = _opt(0.95, "discount")
     double_dqn: bool = _opt(True, "double Q-learning targets")
     tau: float = _opt(0.005, "soft target-network update rate")
+    target_update_period: int = _opt(0, "hard target-network copy every N updates (0: soft)")
+    huber: bool = _opt(True, "Huber (smooth L1) TD loss instead of squared error")
     eps_start: float = _opt(1.0, "initial epsilon of epsilon-greedy")
     eps_end: float = _opt(0.05, "final epsilon")
     eps_fraction: float = _opt(0.3, "share of frames over which epsilon anneals")
@@ -98,6 +100,9 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if isinstance(self.target_update_period, bool) or self.target_update_period < 0:
+            raise ValueError(f"target_update_period must be >= 0, got "
+                             f"{self.target_update_period}")
         if not 0 <= self.seed < 1000:
             raise ValueError(f"seed must be in [0, 999] (training episodes are seeded "
                              f"seed * 1000 + worker), got {self.seed}")

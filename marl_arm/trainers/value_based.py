@@ -2,7 +2,7 @@
 
 Built from TorchRL parts: `QValueModule` for the greedy action, `EGreedyModule` for exploration,
 `DQNLoss` (double-DQN option) for dqn and iql, `QMixerLoss` with `VDNMixer`/`QMixer` (which sees
-the global `state()`) for vdn and qmix, `SoftUpdate` for the target networks.
+the global `state()`) for vdn and qmix, `SoftUpdate` or `HardUpdate` for the target networks.
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torchrl.envs import EnvBase
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.modules.models.multiagent import QMixer, VDNMixer
-from torchrl.objectives import DQNLoss, SoftUpdate, ValueEstimators
+from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate, ValueEstimators
 from torchrl.objectives.multiagent import QMixerLoss
 
 from marl_arm.models import JointNetwork, SingleNetwork
@@ -60,12 +60,21 @@ class ValueAgent:
         self.collector_policy = TensorDictSequential(self.policy, self.exploration)
         self.loss = self._make_loss(config, env)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
-        self.target_updater = SoftUpdate(self.loss, tau=config.tau)
+        if config.target_update_period:
+            self.target_updater = HardUpdate(
+                self.loss, value_network_update_interval=config.target_update_period)
+        else:
+            self.target_updater = SoftUpdate(self.loss, tau=config.tau)
+
+    @property
+    def _loss_function(self) -> str:
+        return "smooth_l1" if self.config.huber else "l2"
 
     def _make_loss(self, config: TrainConfig, env: EnvBase):
         mixer = config.spec.mixer
         if mixer is None:
             loss = DQNLoss(self.policy, delay_value=True, double_dqn=config.double_dqn,
+                           loss_function=self._loss_function,
                            action_space=env.full_action_spec_unbatched[self.keys.action])
             loss.set_keys(action=self.keys.action, value=self.chosen_value_key,
                           action_value=self.action_value_key, reward=self.keys.reward,
@@ -82,6 +91,7 @@ class ValueAgent:
                        n_agents=config.num_joints, device="cpu"),
                 in_keys=[self.chosen_value_key, "state"], out_keys=["chosen_action_value"])
         loss = QMixerLoss(self.policy, mixer_net, delay_value=True,
+                          loss_function=self._loss_function,
                           action_space=env.full_action_spec_unbatched[self.keys.action])
         loss.set_keys(action_value=self.action_value_key, local_value=self.chosen_value_key,
                       global_value="chosen_action_value", action=self.keys.action)
