@@ -69,7 +69,7 @@ class TrainConfig:
     gamma: float = _opt(0.95, "discount")
     double_dqn: bool = _opt(True, "double Q-learning targets")
     tau: float = _opt(0.005, "soft target-network update rate")
-    target_update_period: int = _opt(0, "hard target-network copy every N updates (0: soft)")
+    target_update_period: int = _opt(250, "hard target-network copy every N updates (0: soft)")
     huber: bool = _opt(True, "Huber (smooth L1) TD loss instead of squared error")
     eps_start: float = _opt(1.0, "initial epsilon of epsilon-greedy")
     eps_end: float = _opt(0.05, "final epsilon")
