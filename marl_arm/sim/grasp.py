@@ -1,10 +1,11 @@
 """The automatic grasp: straight down to the floor, close the fingers gently, lift straight up.
 
 Like KukaDiverseObjectEnv's height hack, the grasp starts by itself when the fingertips come within
-`TRIGGER_HEIGHT_M` of the tray floor. Its parameters were chosen by a sweep over finger force,
-fingertip friction and grasp height (recorded in `benchmarks/grasp_reliability.py`): squeezing hard
-makes the angled fingertips pop the object upwards, so the fingers close softly with high
-fingertip friction, pads resting on the floor, and the arm then lifts along a vertical line.
+`TRIGGER_HEIGHT_M` of the tray floor. Its parameters came from an exploratory sweep over finger
+force, fingertip friction and grasp height (see `docs/decisions.md`; the resulting reliability is
+measured by `benchmarks/grasp_reliability.py`): squeezing hard makes the angled fingertips pop the
+object upwards, so the fingers close softly with high fingertip friction, pads resting on the
+floor, and the arm then lifts along a vertical line.
 """
 from __future__ import annotations
 
