@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.envs.joint_map import WRIST_PITCH_JOINT
 from marl_arm.sim.grasp import TRIGGER_HEIGHT_M
 from marl_arm.sim.kinematics import wrist_down
 
@@ -13,7 +14,6 @@ ALIGN_TOLERANCE_M = 0.016
 STALL_TOLERANCE_M = 0.025
 STALL_STEPS = 2
 GRASP_POINT_ABOVE_TIPS_M = 0.03
-WRIST_PITCH_JOINT = 5
 
 
 def _actions_toward(env: ArmGraspEnv, desired_rad: np.ndarray) -> dict:
@@ -26,6 +26,18 @@ def _actions_toward(env: ArmGraspEnv, desired_rad: np.ndarray) -> dict:
     increments = np.linspace(-config.delta, config.delta, config.actions_per_joint)
     choices = np.abs(error[:, None] - increments[None, :]).argmin(axis=1)
     return {a: int(choices[k]) for k, a in enumerate(env.agents)}
+
+
+def _solve_gripper_over(env: ArmGraspEnv, target_xy_m, above_trigger_m: float,
+                        start_rad: np.ndarray, iters: int = 30) -> np.ndarray:
+    """Joint angles (shape (7,)) with the grasp point over `target_xy_m`, `above_trigger_m` above
+    the trigger height, gripper down; solved with the controlled joints (J5 follows the wrist rule).
+    """
+    scene = env.scene
+    height = TRIGGER_HEIGHT_M + GRASP_POINT_ABOVE_TIPS_M + above_trigger_m
+    goal = np.array([target_xy_m[0], target_xy_m[1], scene.floor_z_m + height])
+    ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
+    return wrist_down(scene.kinematics.solve(goal, start_rad, ik_joints, True, iters=iters))
 
 
 class RandomPolicy:
@@ -71,12 +83,8 @@ class ScriptedIKPolicy:
 
     @staticmethod
     def _actions_to(env: ArmGraspEnv, target_m: np.ndarray, above_trigger_m: float) -> dict:
-        scene = env.scene
-        height = TRIGGER_HEIGHT_M + GRASP_POINT_ABOVE_TIPS_M + above_trigger_m
-        goal = np.array([target_m[0], target_m[1], scene.floor_z_m + height])
-        ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
-        desired = scene.kinematics.solve(goal, env.joint_targets_rad, ik_joints, True, iters=8)
-        return _actions_toward(env, wrist_down(desired))
+        desired = _solve_gripper_over(env, target_m, above_trigger_m, env.joint_targets_rad, 8)
+        return _actions_toward(env, desired)
 
 
 class PresetProgramPolicy:
@@ -91,12 +99,8 @@ class PresetProgramPolicy:
 
     def act(self, env: ArmGraspEnv, observations: dict | None = None) -> dict:
         if self._program_rad is None:
-            scene = env.scene
-            goal = np.array([*env.tray_centre_xy_m, scene.floor_z_m + TRIGGER_HEIGHT_M
-                             + GRASP_POINT_ABOVE_TIPS_M - DESCEND_BELOW_TRIGGER_M])
-            ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
-            self._program_rad = wrist_down(
-                scene.kinematics.solve(goal, scene.home_rad, ik_joints, True))
+            self._program_rad = _solve_gripper_over(env, env.tray_centre_xy_m,
+                                                    -DESCEND_BELOW_TRIGGER_M, env.scene.home_rad)
         return _actions_toward(env, self._program_rad)
 
 

@@ -16,7 +16,7 @@ import numpy as np
 import gymnasium
 from gymnasium import spaces
 
-from marl_arm.envs.actions import EpisodeOverError
+from marl_arm.envs.actions import EpisodeOverError, discrete_choice
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.joint_map import decode_single
 
@@ -89,15 +89,8 @@ class ArmGraspSingleAgentEnv(gymnasium.Env):
                 raise ValueError(f"action must have shape ({m},), got {value.shape}")
             return [value[k:k + 1] for k in range(m)]
         if self.action_mode == "single":
-            if isinstance(action, np.ndarray) and action.size == 1 and \
-                    np.issubdtype(action.dtype, np.integer):
-                action = action.reshape(()).item()
-            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
-                raise TypeError(f"action must be an integer in [0, {n ** m - 1}], got "
-                                f"{action!r} of type {type(action).__name__}")
-            if not 0 <= action < n ** m:
-                raise ValueError(f"action must be in [0, {n ** m - 1}], got {action}")
-            return [int(c) for c in decode_single(action, n, m)]
+            choice = discrete_choice("the arm", action, n ** m)
+            return [int(c) for c in decode_single(choice, n, m)]
         choices = np.asarray(action)
         if choices.shape != (m,):
             raise ValueError(f"action must have shape ({m},), one choice per joint, got "
