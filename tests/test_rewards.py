@@ -48,3 +48,17 @@ def test_shaping_pays_more_for_aligning_than_for_diving():
     env.reset(seed=3)
     away = _shaped_step(env, {"joint_0": 2 - toward, "joint_1": 1, "joint_2": 1})
     assert away < 0 and np.isfinite(away)
+
+
+def test_a_failed_grasp_is_not_charged_for_the_lift_away_from_the_object():
+    """Shaping measures the approach before the grasp: the grasp's 25 cm lift of an empty
+    gripper would otherwise cost scale * 0.25 * 0.25 m = 0.31 on the final step."""
+    env = make_env(reward_mode="shaped", shaping_scale=5.0, gamma=1.0)
+    env.reset(seed=3)
+    rewards, info = [], {}
+    while env.agents:
+        _, step_rewards, _, _, infos = env.step({"joint_0": 1, "joint_1": 2, "joint_2": 1})
+        rewards.append(step_rewards["joint_0"])
+        info = infos["joint_0"]
+    assert info["grasp_attempted"] and not info["is_success"]
+    assert abs(rewards[-1] - rewards[-2]) < 0.1

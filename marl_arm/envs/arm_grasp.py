@@ -6,7 +6,7 @@
 | Action space (each agent) | `Discrete(actions_per_joint)`: position-target increments evenly spaced in `[-delta, +delta]` rad; or `Box(-1, 1, (1,), float32)` times `delta` when `continuous=True` |
 | Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)`, the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`, see `marl_arm.envs.observations` |
 | State space | `Box(-inf, inf, (state_size,), float32)`: `state()`, the global state |
-| Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object (horizontal distance, and a quarter of the vertical) when `reward_mode="shaped"` |
+| Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object (horizontal distance, and a quarter of the vertical, measured before the grasp) when `reward_mode="shaped"` |
 | Termination | after the automatic grasp (fingertips within 5 cm of the tray floor); truncation at `max_cycles` |
 | Info (each agent) | `is_success`, `lift_height` (m), `grasp_attempted`, `cycle` |
 
@@ -113,12 +113,14 @@ class ArmGraspEnv(ParallelEnv):
         self.scene.arm.command_arm(self._targets_rad)
         self.scene.step(self.config.substeps_per_action)
         self._cycle += 1
-        reward, lift, grasped = -self.config.time_penalty, 0.0, False
+        # Shaping is paid for the approach, measured before the grasp: the grasp's own lift moves
+        # the gripper away from an object it failed to hold, and must not read as retreating.
+        reward = -self.config.time_penalty + self._shaping_reward()
+        lift, grasped = 0.0, False
         if should_trigger(self.scene):
             grasped = True
             lift = float(attempt_grasp(self.scene, self._couple_wrist).lift_heights_m.max())
             reward += min(max(lift, 0.0) / self.config.success_height_m, 1.0)
-        reward += self._shaping_reward()
         truncated = not grasped and self._cycle >= self.config.max_cycles
         info = {"is_success": lift >= self.config.success_height_m, "lift_height": lift,
                 "grasp_attempted": grasped, "cycle": self._cycle}
