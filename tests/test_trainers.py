@@ -4,8 +4,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import subprocess
+import sys
+import time
 
 import pytest
+import torch
 
 from marl_arm.cli import main as cli_main
 from marl_arm.trainers import ALGORITHMS, Trainer, TrainConfig
@@ -60,20 +64,43 @@ def test_two_collector_workers(tmp_path):
     assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
 
 
-def test_resume_matches_an_uninterrupted_run(tmp_path):
-    whole = tiny(tmp_path, algo="dqn", frames=400, out=str(tmp_path / "whole"))
+def _train_until_killed(config: TrainConfig) -> None:
+    """Run `marl-arm train` for `config` in a child process and SIGKILL it after a checkpoint."""
+    options = [f"--{k.replace('_', '-')}={v}" for k, v in config.to_dict().items()
+               if not isinstance(v, bool)]
+    options += [f"--{'' if v else 'no-'}{k.replace('_', '-')}" for k, v in
+                config.to_dict().items() if isinstance(v, bool)]
+    child = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "train", *options],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = os.path.join(config.out, "checkpoint.pt")
+    deadline = time.monotonic() + 240
+    while not os.path.exists(checkpoint) and child.poll() is None:
+        assert time.monotonic() < deadline, "no checkpoint within 240 s"
+        time.sleep(0.05)
+    child.kill()
+    child.wait()
+
+
+@pytest.mark.parametrize("algo", ["dqn", "vdn"])
+def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo):
+    """Killed after a checkpoint and resumed, a run learns exactly what the uninterrupted one
+    does: same counters, same losses, same evaluations, same weights."""
+    whole = tiny(tmp_path, algo=algo, frames=400, out=str(tmp_path / "whole"))
     Trainer(whole).run()
-    part = whole.replace(out=str(tmp_path / "part"), frames=200)
-    Trainer(part).run()
-    first = load_checkpoint(part.out)["counters"]
-    assert first["frames"] == 200
-    Trainer(part.replace(frames=400), resume=True).run()
-    resumed, straight = load_checkpoint(part.out)["counters"], load_checkpoint(whole.out)["counters"]
-    for key in ("frames", "updates", "batches", "next_eval"):
-        assert resumed[key] == straight[key], key
-    evals = [[(r["frames"], r["first_seed"], r["episodes"]) for r in read_metrics(out)
-              if r["kind"] == "eval"] for out in (part.out, whole.out)]
-    assert evals[0] == evals[1]
+    part = whole.replace(out=str(tmp_path / "part"))
+    _train_until_killed(part)
+    assert load_checkpoint(part.out)["counters"]["frames"] < part.frames  # killed mid-run
+    Trainer(part, resume=True).run()
+    resumed, straight = load_checkpoint(part.out), load_checkpoint(whole.out)
+    for key in ("frames", "updates", "batches", "next_eval", "segments"):
+        assert resumed["counters"][key] == straight["counters"][key], key
+    histories = [[(r["kind"], r["frames"], r.get("loss"), r.get("success_rate"),
+                   r.get("first_seed")) for r in read_metrics(out)]
+                 for out in (part.out, whole.out)]
+    assert histories[0] == histories[1]
+    weights = [c["modules"]["loss"] for c in (resumed, straight)]
+    for name, tensor in weights[1].items():
+        assert torch.equal(weights[0][name], tensor), name
 
 
 def test_a_replay_buffer_too_big_for_memory_is_refused(tmp_path):
@@ -102,6 +129,7 @@ def test_resume_refuses_a_changed_config(tmp_path):
     (dict(continuous=True, algo="dqn"), "continuous"), (dict(lr=0.0), "lr"),
     (dict(seed=5000), "seed"), (dict(device="tpu"), "device"),
     (dict(num_joints=9), "num_joints"), (dict(frames_per_batch=500, frames=100), "exceeds"),
+    (dict(frames=100_000, eval_every=50, frames_per_batch=50), "segments"),
 ])
 def test_bad_config_is_refused(changes, match):
     with pytest.raises(ValueError, match=match):

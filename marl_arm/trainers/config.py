@@ -124,6 +124,11 @@ class TrainConfig:
         if self.frames_per_batch > self.frames:
             raise ValueError(f"frames_per_batch ({self.frames_per_batch}) exceeds frames "
                              f"({self.frames})")
+        segments = -(-self.frames // min(self.eval_every, self.frames))
+        if segments * self.workers > 1000:
+            raise ValueError(f"frames / eval_every * workers must be at most 1000 (each segment "
+                             f"between checkpoints seeds its workers afresh within the run's "
+                             f"1000 training seeds), got {segments} segments x {self.workers}")
         self.env_config()  # validates the env keywords
 
     @property

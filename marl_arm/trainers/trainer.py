@@ -3,6 +3,11 @@
 A run directory holds `config.json`, `metrics.jsonl`, `tensorboard/`, `checkpoint.pt` (written
 atomically at every evaluation) and `final_eval.json`. Starting a run in a directory that holds a
 checkpoint needs `resume=True`, which continues from its counters.
+
+Training is cut into segments at the checkpoints: each segment starts a fresh collector whose
+envs are seeded `seed * 1000 + segment * workers + worker`. A run resumed from a checkpoint
+therefore continues exactly as the uninterrupted run would have (same episodes, same RNG, same
+buffer), and gives the same evaluations.
 """
 from __future__ import annotations
 
@@ -68,7 +73,7 @@ class Trainer:
         self.agent = build_agent(config)
         self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)
         self.buffer = self._make_buffer()
-        self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0,
+        self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0, "segments": 0,
                          "next_eval": config.eval_every, "wall_s": 0.0}
         if resume and os.path.exists(checkpoint_path):
             self._restore(load_checkpoint(checkpoint_path))
@@ -115,7 +120,7 @@ class Trainer:
 
     def _make_collector(self):
         config = self.config
-        offset = self.counters["starts"] * config.workers  # fresh episodes after a resume
+        offset = self.counters["segments"] * config.workers
         env_fns = [functools.partial(make_env, config, offset + w) for w in range(config.workers)]
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
                   "policy_device": config.device, "storing_device": "cpu"}
@@ -158,15 +163,27 @@ class Trainer:
     def run(self) -> dict:
         """Train until `config.frames`; returns the final evaluation."""
         config, counters = self.config, self.counters
-        collector = self._make_collector()
         counters["starts"] += 1
         started = time.perf_counter() - counters["wall_s"]
         bar = tqdm(total=config.frames, initial=counters["frames"], unit="frame",
                    desc=f"{config.algo} seed {config.seed}", dynamic_ncols=True)
         try:
+            while counters["frames"] < config.frames:
+                self._run_segment(started, bar)
+        finally:
+            bar.close()
+        final = self.last_eval if self.last_eval is not None else self.evaluate()
+        write_json_atomic(os.path.join(config.out, "final_eval.json"),
+                          {"frames": counters["frames"], "wall_s": counters["wall_s"], **final})
+        self.metrics.close()
+        return final
+
+    def _run_segment(self, started: float, bar: tqdm) -> None:
+        """Collect and learn with a fresh collector until the next checkpoint."""
+        config, counters = self.config, self.counters
+        collector = self._make_collector()
+        try:
             for batch in collector:
-                if counters["frames"] >= config.frames:
-                    break
                 frames = batch.numel()
                 counters["frames"] += frames
                 counters["batches"] += 1
@@ -175,19 +192,15 @@ class Trainer:
                 counters["wall_s"] = time.perf_counter() - started
                 values["fps"] = counters["frames"] / max(counters["wall_s"], 1e-9)
                 self.metrics.write("train", counters["frames"], counters["wall_s"], values)
-                if counters["frames"] >= counters["next_eval"] or \
-                        counters["frames"] >= config.frames:
-                    self._evaluate_and_checkpoint(started)
                 bar.update(frames)
                 bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
+                if counters["frames"] >= min(counters["next_eval"], config.frames):
+                    counters["segments"] += 1
+                    self._evaluate_and_checkpoint(started)
+                    bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
+                    return
         finally:
-            bar.close()
             collector.shutdown()
-        final = self.last_eval if self.last_eval is not None else self.evaluate()
-        write_json_atomic(os.path.join(config.out, "final_eval.json"),
-                          {"frames": counters["frames"], "wall_s": counters["wall_s"], **final})
-        self.metrics.close()
-        return final
 
     def _evaluate_and_checkpoint(self, started: float) -> None:
         counters = self.counters
