@@ -5,10 +5,13 @@
     marl-arm train --algo vdn --frames 60000 --out runs/vdn
     marl-arm train --algo vdn --frames 60000 --out runs/vdn --resume
     marl-arm eval runs/vdn --episodes 100
+    marl-arm bench action-space --profile quick     # results/action-space/: table, plots
+    marl-arm plot action-space                      # redraw them from runs.jsonl
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from marl_arm.demo import DemoConfig, run_demo
@@ -65,6 +68,27 @@ def _eval(args: argparse.Namespace) -> None:
     print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
 
 
+def _bench(args: argparse.Namespace) -> None:
+    from marl_arm.bench import BenchOptions, run_study
+
+    options = BenchOptions(study=args.study, profile=args.profile, seeds=args.seeds,
+                           workers=args.workers, ray_address=args.ray_address, out=args.out)
+    command = "marl-arm " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("marl-arm") else \
+        "marl-arm bench " + args.study + f" --profile {args.profile}"
+    for study in options.studies():
+        run_study(study, options, command)
+        print(f"{study}: {os.path.join(args.out, study, 'table.md')}")
+
+
+def _plot(args: argparse.Namespace) -> None:
+    from marl_arm.bench.report import regenerate
+    from marl_arm.bench.studies import STUDIES, get_study
+
+    for study in (list(STUDIES) if args.study == "all" else [get_study(args.study).name]):
+        regenerate(os.path.join(args.out, study))
+        print(f"{study}: {os.path.join(args.out, study, 'table.md')}, plots/")
+
+
 def _format_eval(result: dict) -> str:
     return (f"success {result['success_rate']:.1%} (95% CI {result['success_ci95_low']:.1%}"
             f"..{result['success_ci95_high']:.1%}) over {result['episodes']} episodes from seed "
@@ -94,7 +118,31 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("run_dir", help="a run directory (or its checkpoint.pt)")
     evaluate.add_argument("--episodes", type=int, default=100, help="episodes (default: 100)")
     evaluate.set_defaults(run=_eval)
+    _add_bench_parsers(commands)
     return parser
+
+
+def _add_bench_parsers(commands) -> None:
+    from marl_arm.bench.studies import PROFILES, STUDIES
+
+    studies = [*STUDIES, "all"]
+    bench = commands.add_parser("bench", help="run a study (or all) and write its table, "
+                                              "plots and runs.jsonl under --out")
+    bench.add_argument("study", help=f"one of {', '.join(studies)}")
+    bench.add_argument("--profile", default="quick",
+                       help=f"budget: {', '.join(PROFILES)} (default: quick)")
+    bench.add_argument("--seeds", type=int, default=None,
+                       help="training seeds per row (default: the profile's)")
+    bench.add_argument("--workers", type=int, default=1,
+                       help="runs in parallel as local processes (default: 1)")
+    bench.add_argument("--ray-address", default=None,
+                       help="run each job as a Ray task on this cluster ('local' starts one)")
+    bench.add_argument("--out", default="results", help="results folder (default: results)")
+    bench.set_defaults(run=_bench)
+    plot = commands.add_parser("plot", help="redraw a study's table and plots from its runs.jsonl")
+    plot.add_argument("study", help=f"one of {', '.join(studies)}")
+    plot.add_argument("--out", default="results", help="results folder (default: results)")
+    plot.set_defaults(run=_plot)
 
 
 def main(argv: list[str] | None = None) -> None:

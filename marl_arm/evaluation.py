@@ -46,12 +46,19 @@ class EpisodeStats:
         won = self.steps[self.successes]
         return float(won.mean()) if won.size else float("nan")
 
-    def wilson_interval(self, z: float = 1.96) -> tuple[float, float]:
+    def wilson_interval(self) -> tuple[float, float]:
         """The 95% Wilson score interval of the success rate."""
-        n, p = len(self.successes), self.success_rate
-        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-        return max(0.0, float(centre - half)), min(1.0, float(centre + half))
+        return wilson_interval(int(self.successes.sum()), len(self.successes))
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a rate of `successes` out of `trials` (NaNs for none)."""
+    if trials < 1:
+        return float("nan"), float("nan")
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
+    return max(0.0, float(centre - half)), min(1.0, float(centre + half))
 
 
 def evaluate_policy(policy, env: ArmGraspEnv, seeds) -> EpisodeStats:

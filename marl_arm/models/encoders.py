@@ -60,12 +60,20 @@ def _resnet(name: str) -> tuple[nn.Module, int]:
 
     With the max-pool kept, a 64x64 image reaches the first residual stage at 32x32, as a CIFAR
     image does in the CIFAR ResNets (ImageNet's stem would leave 16x16).
+
+    Batch norm is replaced by group norm (same affine parameters, no running statistics): the
+    collector runs the network on one observation at a time, where batch statistics are
+    meaningless, and Q-learning's batches are not i.i.d. enough for them anyway.
     """
-    net = getattr(torchvision.models, name)(weights=None)
+    net = getattr(torchvision.models, name)(weights=None, norm_layer=_group_norm)
     net.conv1 = nn.Conv2d(3, 64, kernel_size=3, stride=1, padding=1, bias=False)
     features = net.fc.in_features
     net.fc = nn.Identity()
     return net, features
+
+
+def _group_norm(channels: int) -> nn.GroupNorm:
+    return nn.GroupNorm(min(32, channels), channels)
 
 
 def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,

@@ -10,6 +10,8 @@ import os
 
 from torch.utils.tensorboard import SummaryWriter
 
+from marl_arm.atomic import write_text_atomic
+
 
 class MetricsLog:
     """Appends rows to `run_dir/metrics.jsonl` and writes scalars to `run_dir/tensorboard/`."""
@@ -37,8 +39,7 @@ class MetricsLog:
             return
         with open(self.path) as stream:
             rows = [line for line in stream if json.loads(line)["frames"] <= frames]
-        with open(self.path, "w") as stream:
-            stream.writelines(rows)
+        write_text_atomic(self.path, "".join(rows))
 
     def close(self) -> None:
         self._writer.close()

@@ -254,8 +254,9 @@ def load_trained(run_dir: str):
 
 def evaluate_agent(agent, config: TrainConfig, episodes: int,
                    env: ArmGraspEnv | None = None) -> dict:
-    """Success rate (95% Wilson CI), steps per success, time per task and policy time per step
-    of `agent`'s deterministic policy on `episodes` episodes seeded from `config.eval_seed`."""
+    """Success rate (95% Wilson CI), steps per success, time per task, policy time per step and
+    the per-episode outcomes of `agent`'s deterministic policy on `episodes` episodes seeded
+    from `config.eval_seed`."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     env = env if env is not None else ArmGraspEnv(**config.env_kwargs())
@@ -266,7 +267,9 @@ def evaluate_agent(agent, config: TrainConfig, episodes: int,
             "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
             "seconds_per_task": stats.seconds_per_task,
             "policy_ms_per_step": policy.median_forward_ms(), "episodes": episodes,
-            "first_seed": config.eval_seed}
+            "first_seed": config.eval_seed,
+            "episode_successes": [int(s) for s in stats.successes],
+            "episode_steps": [int(s) for s in stats.steps]}
 
 
 def evaluate_run(run_dir: str, episodes: int) -> dict:

@@ -1,0 +1,77 @@
+"""One unit of a study's work, runnable in this process, a child process or a Ray task.
+
+A job is a plain, picklable dict: a training run (`kind="train"`: one row of a study, one seed)
+or a baseline row (`kind="baseline"`: one controller on one env configuration). Running it
+writes `result.json` in its directory, atomically, as its last act: a directory with that file is
+finished and is never run again; one without it is resumed from its checkpoint.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+RESULT_NAME = "result.json"
+
+
+def result_path(job: dict) -> str:
+    return os.path.join(job["run_dir"], RESULT_NAME)
+
+
+def is_finished(job: dict) -> bool:
+    return os.path.exists(result_path(job))
+
+
+def read_result(job: dict) -> dict:
+    with open(result_path(job)) as stream:
+        return json.load(stream)
+
+
+def run_job(job: dict, torch_threads: int | None = None) -> dict:
+    """Run `job` to the end (resuming it if it was interrupted); returns its result."""
+    if is_finished(job):
+        return read_result(job)
+    if torch_threads:
+        import torch
+
+        torch.set_num_threads(torch_threads)
+    result = _train(job) if job["kind"] == "train" else _baseline(job)
+    from marl_arm.atomic import write_json_atomic
+
+    write_json_atomic(result_path(job), result)
+    return result
+
+
+def _train(job: dict) -> dict:
+    from marl_arm.models import parameter_count, parameter_megabytes
+    from marl_arm.trainers import Trainer, TrainConfig
+    from marl_arm.trainers.metrics import read_metrics
+    from marl_arm.trainers.trainer import evaluate_agent
+
+    config = TrainConfig(**{**job["train"], "out": job["run_dir"]})
+    trainer = Trainer(config, resume=True)
+    trainer.run()
+    final = evaluate_agent(trainer.agent, config, job["final_episodes"], trainer.eval_env)
+    curve = [row for row in read_metrics(config.out) if row["kind"] == "eval"]
+    return {"final": final, "curve": curve, "frames": trainer.counters["frames"],
+            "train_wall_s": trainer.counters["wall_s"],
+            "parameters": parameter_count(trainer.agent.policy),
+            "megabytes": parameter_megabytes(trainer.agent.policy),
+            "config": config.to_dict()}
+
+
+def _baseline(job: dict) -> dict:
+    from baselines import POLICIES, evaluate_policy
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    env = ArmGraspEnv(obs_type="state", **job["env"])
+    first = job["first_seed"]
+    stats = evaluate_policy(POLICIES[job["controller"]](), env,
+                            range(first, first + job["episodes"]))
+    env.close()
+    low, high = stats.wilson_interval()
+    return {"final": {"success_rate": stats.success_rate, "success_ci95_low": low,
+                      "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
+                      "seconds_per_task": stats.seconds_per_task, "episodes": job["episodes"],
+                      "first_seed": first,
+                      "episode_successes": [int(s) for s in stats.successes],
+                      "episode_steps": [int(s) for s in stats.steps]}}

@@ -1,0 +1,61 @@
+"""A study's report: `table.md`, `table.csv`, `plots/`, `marl_eval.json` and `meta.json`.
+
+`write_report` is called by the runner after the jobs; `regenerate` (`marl-arm plot STUDY`)
+redraws the table and plots of a finished study from its `runs.jsonl` and `meta.json` alone.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.bench.plots import learning_curves, table_chart
+from marl_arm.bench.records import read_runs, to_marl_eval
+from marl_arm.bench.studies import get_study
+from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
+from marl_arm.provenance import provenance
+
+META_NAME = "meta.json"
+
+
+def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str,
+                 command: str, execution: dict) -> dict:
+    """Write meta.json for this invocation, then the table and plots; returns the meta."""
+    study = get_study(study_name)
+    budget = study.budget(profile)
+    trained = [job for job in jobs if job["kind"] == "train"]
+    meta = {"study": study_name, "title": study.title, "profile": profile, "command": command,
+            "seeds": sorted({job["seed"] for job in trained}),
+            "evaluation_seeds": "1000000 onwards (training seeds are below 1000000)",
+            "budget": {"train": budget.train, "final_episodes": budget.final_episodes,
+                       "baseline_episodes": budget.baseline_episodes},
+            "rows": {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
+                     for job in trained},
+            "jobs": len(jobs), "execution": execution, **provenance()}
+    write_json_atomic(os.path.join(study_dir, META_NAME), meta)
+    regenerate(study_dir)
+    return meta
+
+
+def regenerate(study_dir: str) -> dict:
+    """Recompute the table, plots and marl-eval export of `study_dir` from its files."""
+    meta_path = os.path.join(study_dir, META_NAME)
+    if not os.path.exists(meta_path):
+        raise FileNotFoundError(f"no {META_NAME} in {study_dir}: run `marl-arm bench` first")
+    with open(meta_path) as stream:
+        meta = json.load(stream)
+    rows = read_runs(study_dir)
+    table = build_table(meta["study"], rows)
+    header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
+              f"{meta['seeds']}, {meta['budget']['train'].get('frames')} frames per run), "
+              f"commit `{meta['git_commit']}`, {meta['utc']}, {meta['machine']['cpu']} "
+              f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
+              f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
+              f"every number below is computed from `runs.jsonl`.\n\n")
+    write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
+    write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
+    write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
+    plots = os.path.join(study_dir, "plots")
+    learning_curves(group_rows(rows), meta["title"], os.path.join(plots, "learning_curves.png"))
+    table_chart(table, meta["title"], os.path.join(plots, "success.png"))
+    return {"table": table, "meta": meta}

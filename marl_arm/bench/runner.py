@@ -1,0 +1,155 @@
+"""Run a study: plan its jobs, run the unfinished ones, and write its results.
+
+    results/<study>/
+        runs/<job>/         one directory per job: config, metrics, checkpoint, result.json
+        runs.jsonl          one row per run and evaluation point (rebuilt after every job)
+        meta.json           profile, seeds, budgets, machine, versions, git commit
+        table.md, table.csv, plots/*.png, marl_eval.json
+
+Jobs run in this process (`workers=1`), in `workers` local processes, or as Ray tasks when a
+Ray address is given. A study started again skips finished jobs and resumes the one that was
+in flight from its checkpoint; every file is written atomically.
+"""
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+
+from tqdm import tqdm
+
+from marl_arm.bench.jobs import is_finished, read_result, run_job
+from marl_arm.bench.records import write_runs
+from marl_arm.bench.report import write_report
+from marl_arm.bench.studies import STUDIES, check_profile, get_study
+
+EVAL_SEED = 1_000_000
+BASELINES = ("random", "preset", "scripted")
+
+
+@dataclass(frozen=True)
+class BenchOptions:
+    """The `marl-arm bench` options, validated before any work starts."""
+
+    study: str
+    profile: str = "quick"
+    seeds: int | None = None
+    workers: int = 1
+    ray_address: str | None = None
+    out: str = "results"
+
+    def __post_init__(self):
+        if self.study != "all":
+            get_study(self.study)
+        check_profile(self.profile)
+        if self.seeds is not None and (isinstance(self.seeds, bool) or self.seeds < 1):
+            raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or \
+                self.workers < 1:
+            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+
+    def studies(self) -> list[str]:
+        return list(STUDIES) if self.study == "all" else [self.study]
+
+
+def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> list[dict]:
+    """Every job of a study under a profile: each row once per seed, then the baselines."""
+    study = get_study(study_name)
+    budget = study.budget(profile)
+    seeds = budget.seeds if seeds is None else seeds
+    runs_dir = os.path.join(out, study_name, "runs")
+    jobs = []
+    for spec in study.rows(profile):
+        for seed in range(seeds):
+            name = f"{_slug(spec.label)}-seed{seed}"
+            jobs.append({"kind": "train", "study": study_name, "label": spec.label,
+                         "seed": seed, "columns": spec.columns, "paper": spec.paper,
+                         "train": {**budget.train, **spec.train, "seed": seed,
+                                   "eval_seed": EVAL_SEED},
+                         "final_episodes": budget.final_episodes,
+                         "run_dir": os.path.join(runs_dir, name)})
+    for columns, env in study.baseline_envs(profile):
+        for controller in BASELINES:
+            name = "baseline-" + _slug(controller + "".join(f"-{k}{v}" for k, v in columns.items()))
+            jobs.append({"kind": "baseline", "study": study_name, "label": controller,
+                         "seed": 0, "columns": columns, "paper": {}, "controller": controller,
+                         "env": {"max_cycles": budget.train.get("max_cycles", 50), **env},
+                         "episodes": budget.baseline_episodes, "first_seed": EVAL_SEED,
+                         "run_dir": os.path.join(runs_dir, name)})
+    return jobs
+
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-=" else "_" for c in text).replace("=", "")
+
+
+def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
+    """Run every unfinished job of a study, then write its runs, table, plots and meta."""
+    jobs = plan_jobs(study_name, options.profile, options.seeds, options.out)
+    study_dir = os.path.join(options.out, study_name)
+    os.makedirs(study_dir, exist_ok=True)
+    pending = [job for job in jobs if not is_finished(job)]
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
+               desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
+    started = time.perf_counter()
+    for _ in _execute(pending, options):
+        bar.update(1)
+        write_runs(study_dir, [job for job in jobs if is_finished(job)], read_result)
+    bar.close()
+    write_runs(study_dir, jobs, read_result)
+    return write_report(study_name, options.profile, jobs, study_dir, command,
+                        {"workers": options.workers, "ray_address": options.ray_address,
+                         "seconds_this_invocation": round(time.perf_counter() - started, 1)})
+
+
+def _execute(jobs: list[dict], options: BenchOptions):
+    """Run `jobs`; yields each job as it finishes."""
+    if not jobs:
+        return
+    if options.ray_address:
+        yield from _execute_ray(jobs, options)
+    elif options.workers == 1:
+        for job in jobs:
+            run_job(job)
+            yield job
+    else:
+        yield from _execute_processes(jobs, options.workers)
+
+
+def _threads_per_job(workers: int) -> int:
+    return max(1, len(os.sched_getaffinity(0)) // workers)
+
+
+def _execute_processes(jobs: list[dict], workers: int):
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(run_job, job, _threads_per_job(workers)): job for job in jobs}
+        while futures:
+            done, _ = wait(futures, return_when=FIRST_COMPLETED)
+            for future in done:
+                future.result()
+                yield futures.pop(future)
+
+
+def _execute_ray(jobs: list[dict], options: BenchOptions):
+    try:
+        import ray
+    except ImportError as error:
+        raise ValueError("--ray-address needs Ray: pip install 'marl-arm[ray]'") from error
+    started_here = not ray.is_initialized()
+    if started_here:
+        address = None if options.ray_address == "local" else options.ray_address
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(run_job)
+    pending = {remote.remote(job, 1): job for job in jobs}
+    try:
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            ray.get(done[0])
+            yield pending.pop(done[0])
+    finally:
+        if started_here:
+            ray.shutdown()
