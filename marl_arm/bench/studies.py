@@ -102,9 +102,9 @@ _DEPTH_BUDGETS = {
     "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
                     train={**_SMOKE, "image_size": 16, "batch_size": 4, "eval_episodes": 1}),
     "quick": Budget(seeds=5, final_episodes=10, baseline_episodes=100,
-                    train=dict(frames=2000, frames_per_batch=200, eval_every=1000,
+                    train=dict(frames=1000, frames_per_batch=200, eval_every=500,
                                eval_episodes=5, batch_size=16, updates_per_batch=2,
-                               buffer_size=2000)),
+                               buffer_size=1000)),
     "paper": Budget(seeds=5, final_episodes=100, baseline_episodes=200,
                     train=dict(frames=200_000, eval_every=20_000, eval_episodes=20,
                                buffer_size=50_000)),
@@ -177,12 +177,12 @@ STUDIES = {
     "depth": Study("depth", "Network depth on pixels (paper Table 1)", _DEPTH_BUDGETS,
                    _depth_rows, _cube_baselines),
     "action-space": Study("action-space", "Action space: one agent or one per joint "
-                          "(paper Table 2)", _state_budgets(20_000, 300_000),
+                          "(paper Table 2)", _state_budgets(15_000, 300_000),
                           _action_space_rows, _cube_baselines),
     "replay": Study("replay", "Replay and threads (paper Table 3)",
-                    _state_budgets(20_000, 300_000), _replay_rows, _cube_baselines),
+                    _state_budgets(15_000, 300_000), _replay_rows, _cube_baselines),
     "joints": Study("joints", "Scaling with the number of joints (beyond the paper)",
-                    _state_budgets(8_000, 200_000), _joints_rows, _joints_baselines),
+                    _state_budgets(6_000, 200_000), _joints_rows, _joints_baselines),
 }
 
 
