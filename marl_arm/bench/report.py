@@ -13,14 +13,16 @@ from marl_arm.bench.plots import learning_curves, table_chart
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
-from marl_arm.provenance import provenance
 
 META_NAME = "meta.json"
 
 
 def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str,
-                 command: str, execution: dict) -> dict:
-    """Write meta.json for this invocation, then the table and plots; returns the meta."""
+                 command: str, origin: dict, execution: dict) -> dict:
+    """Write meta.json for this invocation, then the table and plots; returns the meta.
+
+    `origin` is `provenance()` taken when the invocation started: the code the runs used.
+    """
     study = get_study(study_name)
     budget = study.budget(profile)
     trained = [job for job in jobs if job["kind"] == "train"]
@@ -31,7 +33,7 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
                        "baseline_episodes": budget.baseline_episodes},
             "rows": {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
                      for job in trained},
-            "jobs": len(jobs), "execution": execution, **provenance()}
+            "jobs": len(jobs), "execution": execution, **origin}
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
     regenerate(study_dir)
     return meta

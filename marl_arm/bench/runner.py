@@ -23,6 +23,7 @@ from marl_arm.bench.jobs import is_finished, read_result, run_job
 from marl_arm.bench.records import write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
+from marl_arm.provenance import provenance
 
 EVAL_SEED = 1_000_000
 BASELINES = ("random", "preset", "scripted")
@@ -92,14 +93,18 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     pending = [job for job in jobs if not is_finished(job)]
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
-    started = time.perf_counter()
+    started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     for _ in _execute(pending, options):
         bar.update(1)
         write_runs(study_dir, [job for job in jobs if is_finished(job)], read_result)
     bar.close()
     write_runs(study_dir, jobs, read_result)
-    return write_report(study_name, options.profile, jobs, study_dir, command,
+    return write_report(study_name, options.profile, jobs, study_dir, command, origin,
                         {"workers": options.workers, "ray_address": options.ray_address,
+                         "torch_threads_per_run": (_threads_per_job(options.workers)
+                                                   if options.workers > 1 or options.ray_address
+                                                   else torch_threads()),
+                         "jobs_run_this_invocation": len(pending),
                          "seconds_this_invocation": round(time.perf_counter() - started, 1)})
 
 
@@ -119,6 +124,12 @@ def _execute(jobs: list[dict], options: BenchOptions):
 
 def _threads_per_job(workers: int) -> int:
     return max(1, len(os.sched_getaffinity(0)) // workers)
+
+
+def torch_threads() -> int:
+    import torch
+
+    return torch.get_num_threads()
 
 
 def _execute_processes(jobs: list[dict], workers: int):

@@ -67,7 +67,7 @@ class Study:
         return self.budgets[profile]
 
 
-_SMOKE = dict(frames=200, frames_per_batch=100, eval_every=100, eval_episodes=2, batch_size=16,
+_SMOKE = dict(frames=200, frames_per_batch=100, eval_every=200, eval_episodes=2, batch_size=16,
               updates_per_batch=1, ppo_epochs=1, max_cycles=10, buffer_size=1000)
 _STATE = dict(obs_type="state", model="mlp", object_set="cube")
 
