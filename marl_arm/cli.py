@@ -73,8 +73,7 @@ def _bench(args: argparse.Namespace) -> None:
 
     options = BenchOptions(study=args.study, profile=args.profile, seeds=args.seeds,
                            workers=args.workers, ray_address=args.ray_address, out=args.out)
-    command = "marl-arm " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("marl-arm") else \
-        "marl-arm bench " + args.study + f" --profile {args.profile}"
+    command = "marl-arm " + " ".join(args.argv)
     for study in options.studies():
         run_study(study, options, command)
         print(f"{study}: {os.path.join(args.out, study, 'table.md')}")
@@ -146,7 +145,9 @@ def _add_bench_parsers(commands) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv
     try:
         args.run(args)
     except (ValueError, TypeError, FileNotFoundError) as error:
