@@ -24,7 +24,11 @@ def train_and_evaluate(algo: str, args: argparse.Namespace) -> dict:
     """One run of `algo`; returns its final evaluation and learning curve."""
     config = TrainConfig(algo=algo, frames=args.frames, seed=args.seed,
                          eval_every=args.eval_every, out=os.path.join(args.runs, algo))
-    Trainer(config, resume=True).run()
+    trainer = Trainer(config, resume=True)
+    if trainer.counters["frames"] > config.frames:
+        raise ValueError(f"{config.out} holds a run of {trainer.counters['frames']} frames, "
+                         f"more than --frames {config.frames}: use another --runs folder")
+    trainer.run()
     final = evaluate_run(config.out, args.final_episodes)
     rows = read_metrics(config.out)
     curve = [{"frames": r["frames"], "wall_s": r["wall_s"], "success_rate": r["success_rate"]}
