@@ -153,3 +153,16 @@ def test_cli_train_then_eval(tmp_path, capsys):
     cli_main(["eval", out, "--episodes", "3"])
     assert "over 3 episodes from seed 1000000" in capsys.readouterr().out
     assert evaluate_run(out, 2)["episodes"] == 2
+
+
+def test_state_standardisation_keeps_held_joints_and_far_reaches_in_range():
+    """A held joint's 0.04 rad sag and a 10 cm reach beyond the random rollout are a few
+    standard deviations at most, not hundreds (which made a trained DQN collapse)."""
+    from marl_arm.trainers.normalization import state_statistics
+
+    mean, std = state_statistics(TrainConfig(algo="dqn"))
+    sag = mean.clone()
+    sag[2] += 0.04           # J2, held at its home angle: its raw std is about 1e-4 rad
+    sag[7] += 0.10           # grasp point x, 10 cm further out than the rollout's mean
+    z = ((sag - mean) / std).abs()
+    assert z.max() <= 2.0, z

@@ -2,6 +2,11 @@
 
 They standardise the MLP's inputs (see `marl_arm.models.encoders.Standardize`): without them the
 centimetre-scale object offsets that decide a grasp are tiny next to joint angles in radians.
+
+Each standard deviation is floored at `STD_FLOOR` (5 cm, or 0.05 rad): a random rollout barely
+moves the joints that are not agents (std 1e-4 rad) and stays near home, so the raw statistics
+turned a 0.04 rad sag of a held joint into an input of 190 standard deviations, and a trained
+policy's reach into 6-15 (measured on a DQN run that collapsed from 90% to 0% success).
 """
 from __future__ import annotations
 
@@ -12,10 +17,12 @@ from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.trainers.config import TrainConfig
 
 ROLLOUT_STEPS = 600
+STD_FLOOR = 0.05
 
 
 def state_statistics(config: TrainConfig) -> tuple[torch.Tensor, torch.Tensor]:
-    """(mean, std) of `state()` over `ROLLOUT_STEPS` random steps, seeded by `config.seed`."""
+    """(mean, std) of `state()` over `ROLLOUT_STEPS` random steps, seeded by `config.seed`;
+    std floored at `STD_FLOOR`. Shapes (state_size,), float32."""
     env = ArmGraspEnv(**{**config.env_kwargs(), "obs_type": "state"})
     rng = np.random.default_rng(config.seed)
     env.reset(seed=config.seed)
@@ -27,7 +34,7 @@ def state_statistics(config: TrainConfig) -> tuple[torch.Tensor, torch.Tensor]:
         env.step({a: _random_action(env, rng) for a in env.agents})
     env.close()
     states = torch.as_tensor(np.array(states))
-    return states.mean(0), states.std(0)
+    return states.mean(0), states.std(0).clamp_min(STD_FLOOR)
 
 
 def _random_action(env: ArmGraspEnv, rng: np.random.Generator):
