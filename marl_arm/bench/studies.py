@@ -9,7 +9,7 @@ on. Under a profile each row is trained once per seed with that profile's `Budge
 | `depth` | dqn on pixels with ResNet-18/34/50 | Table 1 |
 | `action-space` | dqn (single), ppo (vectorized), iql, vdn, qmix, ippo, mappo (joint-as-agent) | Table 2 |
 | `replay` | dqn with replay on (1 or 2 collector processes, or 2 sampling threads) or off | Table 3 |
-| `joints` | dqn, ppo and vdn for m = 2..7 joints | beyond the paper |
+| `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
 """
 from __future__ import annotations
 
@@ -153,7 +153,7 @@ def _replay_rows(profile: str) -> list[RunSpec]:
 
 # -- joints (beyond the paper) -----------------------------------------------------------------
 _JOINT_COUNTS = {"smoke": (2, 7), "quick": (2, 3, 4, 5, 6, 7), "paper": (2, 3, 4, 5, 6, 7)}
-_JOINT_ALGOS = {"smoke": ("dqn", "vdn"), "quick": ("dqn", "ppo", "vdn"),
+_JOINT_ALGOS = {"smoke": ("dqn", "vdn"), "quick": ("dqn", "vdn"),
                 "paper": ("dqn", "ppo", "vdn", "mappo")}
 
 
