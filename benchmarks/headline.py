@@ -1,8 +1,8 @@
 """The headline: the best learned controller against the paper's 92.37% success at ~32 steps a task.
 
-    marl-arm train --algo vdn --frames 60000 --out runs/headline/vdn-cube
-    marl-arm train --algo vdn --object-set train --frames 100000 --out runs/headline/vdn-train
-    python benchmarks/headline.py runs/headline/vdn-cube runs/headline/vdn-train   # results/headline/
+    python benchmarks/learning.py --algos dqn vdn --frames 40000      # runs/learning/vdn (cube)
+    marl-arm train --algo vdn --object-set train --frames 60000 --out runs/headline/vdn-train
+    python benchmarks/headline.py runs/learning/vdn runs/headline/vdn-train --episodes 200
 
 Each run's checkpoint is evaluated on `--episodes` episodes seeded from 1,000,000 (never used in
 training) on the object set it trained on; a run trained on `train` objects is also evaluated on
@@ -32,7 +32,7 @@ def evaluate_headline_run(run_dir: str, episodes: int) -> list[dict]:
         result = evaluate_agent(agent, config.replace(object_set=object_set), episodes)
         rows.append({"run": run_dir, "algo": config.algo, "trained_on": config.object_set,
                      "evaluated_on": object_set, "frames": counters["frames"],
-                     "train_wall_s": counters["wall_s"],
+                     "train_wall_s": counters["wall_s"], "train_config": config.to_dict(),
                      **{k: v for k, v in result.items() if not k.startswith("episode_")}})
     return rows
 
