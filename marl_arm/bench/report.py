@@ -21,8 +21,14 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
                  command: str, origin: dict, execution: dict) -> dict:
     """Write meta.json for this invocation, then the table and plots; returns the meta.
 
-    `origin` is `provenance()` taken when the invocation started: the code the runs used.
+    `origin` is `provenance()` taken when the invocation started: the code its runs used. An
+    earlier invocation of the same profile (one that was interrupted, say) stays in
+    `invocations`, and the top-level provenance is that of the first invocation that trained.
     """
+    invocation = {"command": command, "execution": execution, **origin}
+    history = _previous_invocations(os.path.join(study_dir, META_NAME), profile) + [invocation]
+    first = next((i for i in history if i["execution"].get("jobs_run_this_invocation", 1)),
+                 invocation)
     study = get_study(study_name)
     budget = study.budget(profile)
     trained = [job for job in jobs if job["kind"] == "train"]
@@ -33,10 +39,21 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
                        "baseline_episodes": budget.baseline_episodes},
             "rows": {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
                      for job in trained},
-            "jobs": len(jobs), "execution": execution, **origin}
+            "jobs": len(jobs), "execution": execution, "invocations": history,
+            **{k: first[k] for k in origin}}
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
     regenerate(study_dir)
     return meta
+
+
+def _previous_invocations(meta_path: str, profile: str) -> list[dict]:
+    if not os.path.exists(meta_path):
+        return []
+    with open(meta_path) as stream:
+        meta = json.load(stream)
+    if meta.get("profile") != profile:
+        return []
+    return meta.get("invocations", [])
 
 
 def regenerate(study_dir: str) -> dict:

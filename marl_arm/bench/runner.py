@@ -1,7 +1,7 @@
 """Run a study: plan its jobs, run the unfinished ones, and write its results.
 
     results/<study>/
-        runs/<job>/         one directory per job: config, metrics, checkpoint, result.json
+        runs/<profile>/<job>/   one directory per job: config, metrics, checkpoint, result.json
         runs.jsonl          one row per run and evaluation point (rebuilt after every job)
         meta.json           profile, seeds, budgets, machine, versions, git commit
         table.md, table.csv, plots/*.png, marl_eval.json
@@ -59,7 +59,7 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> lis
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
-    runs_dir = os.path.join(out, study_name, "runs")
+    runs_dir = os.path.join(out, study_name, "runs", profile)
     jobs = []
     for spec in study.rows(profile):
         for seed in range(seeds):
