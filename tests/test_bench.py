@@ -153,7 +153,7 @@ def test_runs_convert_to_the_marl_eval_layout():
 
 
 COMMITTED = [s for s in sorted(STUDIES)
-             if os.path.exists(os.path.join(REPO, "results", s, "runs.jsonl"))]
+             if os.path.exists(os.path.join(REPO, "results", s, "table.csv"))]
 
 
 @pytest.mark.parametrize("study", COMMITTED)
