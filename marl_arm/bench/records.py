@@ -17,6 +17,7 @@ import os
 from marl_arm.atomic import write_text_atomic
 
 RUNS_NAME = "runs.jsonl"
+PARTIAL_RUNS_NAME = "runs.partial.jsonl"  # the rows so far of an invocation in flight
 EVAL_FIELDS = ("success_rate", "mean_success_steps", "episodes", "first_seed",
                "seconds_per_task", "policy_ms_per_step", "episode_successes", "episode_steps")
 
@@ -37,13 +38,13 @@ def job_rows(job: dict, result: dict) -> list[dict]:
     return rows
 
 
-def write_runs(study_dir: str, jobs: list[dict], read_result) -> str:
-    """Rewrite `study_dir/runs.jsonl` from the finished `jobs` (atomically); returns its path."""
+def write_runs(study_dir: str, jobs: list[dict], read_result, name: str = RUNS_NAME) -> str:
+    """Rewrite `study_dir/<name>` from the finished `jobs` (atomically); returns its path."""
     lines = []
     for job in jobs:
         if os.path.exists(os.path.join(job["run_dir"], "result.json")):
             lines += [json.dumps(row, sort_keys=True) for row in job_rows(job, read_result(job))]
-    path = os.path.join(study_dir, RUNS_NAME)
+    path = os.path.join(study_dir, name)
     write_text_atomic(path, "".join(line + "\n" for line in lines))
     return path
 

@@ -2,7 +2,8 @@
 
     results/<study>/
         runs/<profile>/<job>/   one directory per job: config, metrics, checkpoint, result.json
-        runs.jsonl          one row per run and evaluation point (rebuilt after every job)
+        runs.jsonl          one row per run and evaluation point (written with the table;
+                            runs.partial.jsonl holds the rows so far while a study runs)
         meta.json           profile, seeds, budgets, machine, versions, git commit
         table.md, table.csv, plots/*.png, marl_eval.json
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 from tqdm import tqdm
 
 from marl_arm.bench.jobs import is_finished, read_result, run_job
-from marl_arm.bench.records import write_runs
+from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
 from marl_arm.provenance import provenance
@@ -96,9 +97,13 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     for _ in _execute(pending, options):
         bar.update(1)
-        write_runs(study_dir, [job for job in jobs if is_finished(job)], read_result)
+        write_runs(study_dir, [job for job in jobs if is_finished(job)], read_result,
+                   PARTIAL_RUNS_NAME)
     bar.close()
-    write_runs(study_dir, jobs, read_result)
+    write_runs(study_dir, jobs, read_result)  # runs.jsonl changes only with its table
+    partial = os.path.join(study_dir, PARTIAL_RUNS_NAME)
+    if os.path.exists(partial):
+        os.remove(partial)
     return write_report(study_name, options.profile, jobs, study_dir, command, origin,
                         {"workers": options.workers, "ray_address": options.ray_address,
                          "torch_threads_per_run": (_threads_per_job(options.workers)
