@@ -50,6 +50,17 @@ class EpisodeStats:
         """The 95% Wilson score interval of the success rate."""
         return wilson_interval(int(self.successes.sum()), len(self.successes))
 
+    def summary(self) -> dict:
+        """The JSON record of these episodes: rate with its Wilson CI, steps per success, time
+        per task, first seed and the per-episode outcomes."""
+        low, high = self.wilson_interval()
+        return {"success_rate": self.success_rate, "success_ci95_low": low,
+                "success_ci95_high": high, "mean_success_steps": self.mean_success_steps,
+                "seconds_per_task": self.seconds_per_task, "episodes": len(self.successes),
+                "first_seed": int(self.seeds[0]),
+                "episode_successes": [int(s) for s in self.successes],
+                "episode_steps": [int(s) for s in self.steps]}
+
 
 def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
     """95% Wilson score interval of a rate of `successes` out of `trials` (NaNs for none)."""

@@ -1,6 +1,11 @@
 """Shared factories: small, fast configurations of the real environment."""
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import time
+
 import pytest
 
 import marl_arm  # noqa: F401  (registers the env ids)
@@ -33,3 +38,16 @@ def state_env():
     env = make_env()
     yield env
     env.close()
+
+
+def kill_cli_when(argv: list[str], path: str, timeout_s: float = 300) -> None:
+    """Run `marl-arm *argv` in a child process and SIGKILL it as soon as `path` exists."""
+    child = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", *argv],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + timeout_s
+    while not os.path.exists(path):
+        assert child.poll() is None, f"marl-arm {argv[0]} ended before {path} appeared"
+        assert time.monotonic() < deadline, f"no {path} within {timeout_s} s"
+        time.sleep(0.05)
+    child.kill()
+    child.wait()

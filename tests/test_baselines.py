@@ -1,14 +1,10 @@
 """The reference controllers: the task is solvable through the per-joint action interface."""
 from __future__ import annotations
 
-import pickle
-
-import numpy as np
 import pytest
 
 from baselines import POLICIES, PresetProgramPolicy, RandomPolicy, ScriptedIKPolicy, evaluate_policy
 from conftest import make_env
-from marl_arm.envs.arm_grasp import ArmGraspEnv
 
 
 def test_scripted_controller_succeeds_on_cubes():

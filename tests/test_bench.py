@@ -5,13 +5,11 @@ from __future__ import annotations
 import csv
 import json
 import os
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
 
+from conftest import kill_cli_when
 from marl_arm.bench import STUDIES, BenchOptions, plan_jobs, run_study
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.stats import iqm, mean_band, stratified_bootstrap_ci
@@ -64,7 +62,7 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     assert {row[0] for row in cells[1:]} == labels
     assert all(len(row) == len(cells[0]) for row in cells)
     markdown = (study_dir / "table.md").read_text()
-    assert markdown.count("\n| ") == len(cells) - 1 + 1  # header row + one per table row
+    assert markdown.count("\n| ") == len(cells)  # the header row and one line per table row
     for plot in ("learning_curves.png", "success.png"):
         assert (study_dir / "plots" / plot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     meta = json.loads((study_dir / "meta.json").read_text())
@@ -78,17 +76,9 @@ def test_a_killed_study_resumes_without_losing_a_finished_run(smoke, tmp_path):
     """SIGKILL the study after its first finished run; run it again; same tables, and the
     finished run was not run twice."""
     study = "joints"
-    child = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", study,
-                              "--profile", "smoke", "--out", str(tmp_path)],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     jobs = plan_jobs(study, "smoke", None, str(tmp_path))
     first = os.path.join(jobs[0]["run_dir"], "result.json")
-    deadline = time.monotonic() + 300
-    while not os.path.exists(first):
-        assert child.poll() is None and time.monotonic() < deadline, "no finished run"
-        time.sleep(0.05)
-    child.kill()
-    child.wait()
+    kill_cli_when(["bench", study, "--profile", "smoke", "--out", str(tmp_path)], first)
     finished_at = os.stat(first).st_mtime_ns
     unfinished = [j for j in jobs if not os.path.exists(os.path.join(j["run_dir"],
                                                                      "result.json"))]

@@ -4,13 +4,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
-import sys
-import time
 
 import pytest
 import torch
 
+from conftest import kill_cli_when
 from marl_arm.cli import main as cli_main
 from marl_arm.trainers import ALGORITHMS, Trainer, TrainConfig
 from marl_arm.trainers.checkpoint import load_checkpoint
@@ -70,15 +68,7 @@ def _train_until_killed(config: TrainConfig) -> None:
                if not isinstance(v, bool)]
     options += [f"--{'' if v else 'no-'}{k.replace('_', '-')}" for k, v in
                 config.to_dict().items() if isinstance(v, bool)]
-    child = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "train", *options],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint = os.path.join(config.out, "checkpoint.pt")
-    deadline = time.monotonic() + 240
-    while not os.path.exists(checkpoint) and child.poll() is None:
-        assert time.monotonic() < deadline, "no checkpoint within 240 s"
-        time.sleep(0.05)
-    child.kill()
-    child.wait()
+    kill_cli_when(["train", *options], os.path.join(config.out, "checkpoint.pt"))
 
 
 @pytest.mark.parametrize("algo", ["dqn", "vdn"])

@@ -68,10 +68,4 @@ def _baseline(job: dict) -> dict:
     stats = evaluate_policy(POLICIES[job["controller"]](), env,
                             range(first, first + job["episodes"]))
     env.close()
-    low, high = stats.wilson_interval()
-    return {"final": {"success_rate": stats.success_rate, "success_ci95_low": low,
-                      "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
-                      "seconds_per_task": stats.seconds_per_task, "episodes": job["episodes"],
-                      "first_seed": first,
-                      "episode_successes": [int(s) for s in stats.successes],
-                      "episode_steps": [int(s) for s in stats.steps]}}
+    return {"final": stats.summary()}

@@ -15,6 +15,7 @@ import json
 import os
 
 from marl_arm.atomic import write_text_atomic
+from marl_arm.bench.jobs import is_finished, read_result
 
 RUNS_NAME = "runs.jsonl"
 PARTIAL_RUNS_NAME = "runs.partial.jsonl"  # the rows so far of an invocation in flight
@@ -38,12 +39,11 @@ def job_rows(job: dict, result: dict) -> list[dict]:
     return rows
 
 
-def write_runs(study_dir: str, jobs: list[dict], read_result, name: str = RUNS_NAME) -> str:
-    """Rewrite `study_dir/<name>` from the finished `jobs` (atomically); returns its path."""
+def write_runs(study_dir: str, jobs: list[dict], name: str = RUNS_NAME) -> str:
+    """Rewrite `study_dir/<name>` from the finished ones of `jobs` (atomically); returns its path."""
     lines = []
-    for job in jobs:
-        if os.path.exists(os.path.join(job["run_dir"], "result.json")):
-            lines += [json.dumps(row, sort_keys=True) for row in job_rows(job, read_result(job))]
+    for job in filter(is_finished, jobs):
+        lines += [json.dumps(row, sort_keys=True) for row in job_rows(job, read_result(job))]
     path = os.path.join(study_dir, name)
     write_text_atomic(path, "".join(line + "\n" for line in lines))
     return path

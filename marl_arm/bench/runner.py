@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from marl_arm.bench.jobs import is_finished, read_result, run_job
+from marl_arm.bench.jobs import is_finished, run_job
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
@@ -97,10 +97,9 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     for _ in _execute(pending, options):
         bar.update(1)
-        write_runs(study_dir, [job for job in jobs if is_finished(job)], read_result,
-                   PARTIAL_RUNS_NAME)
+        write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
     bar.close()
-    write_runs(study_dir, jobs, read_result)  # runs.jsonl changes only with its table
+    write_runs(study_dir, jobs)  # runs.jsonl changes only with its table
     partial = os.path.join(study_dir, PARTIAL_RUNS_NAME)
     if os.path.exists(partial):
         os.remove(partial)

@@ -31,7 +31,7 @@ from marl_arm.evaluation import evaluate_policy
 from marl_arm.trainers.checkpoint import (CHECKPOINT_NAME, load_checkpoint, rng_state,
                                           save_checkpoint, set_rng_state)
 from marl_arm.trainers.config import TrainConfig
-from marl_arm.trainers.env_factory import EnvKeys, make_env
+from marl_arm.trainers.env_factory import make_env
 from marl_arm.trainers.learned_policy import LearnedPolicy
 from marl_arm.trainers.metrics import MetricsLog
 from marl_arm.trainers.normalization import state_statistics
@@ -262,14 +262,7 @@ def evaluate_agent(agent, config: TrainConfig, episodes: int,
     env = env if env is not None else ArmGraspEnv(**config.env_kwargs())
     policy = LearnedPolicy(agent.policy, agent.keys, config)
     stats = evaluate_policy(policy, env, range(config.eval_seed, config.eval_seed + episodes))
-    low, high = stats.wilson_interval()
-    return {"success_rate": stats.success_rate, "success_ci95_low": low,
-            "success_ci95_high": high, "mean_success_steps": stats.mean_success_steps,
-            "seconds_per_task": stats.seconds_per_task,
-            "policy_ms_per_step": policy.median_forward_ms(), "episodes": episodes,
-            "first_seed": config.eval_seed,
-            "episode_successes": [int(s) for s in stats.successes],
-            "episode_steps": [int(s) for s in stats.steps]}
+    return {**stats.summary(), "policy_ms_per_step": policy.median_forward_ms()}
 
 
 def evaluate_run(run_dir: str, episodes: int) -> dict:
