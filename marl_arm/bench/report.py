@@ -53,7 +53,11 @@ def _previous_invocations(meta_path: str, profile: str) -> list[dict]:
         meta = json.load(stream)
     if meta.get("profile") != profile:
         return []
-    return meta.get("invocations", [])
+    if "invocations" in meta:
+        return meta["invocations"]
+    # a meta.json written before the history was kept describes one invocation at top level
+    return [{key: meta[key] for key in ("command", "execution", "machine", "versions",
+                                        "git_commit", "utc") if key in meta}]
 
 
 def regenerate(study_dir: str) -> dict:
