@@ -120,6 +120,7 @@ def test_resume_refuses_a_changed_config(tmp_path):
     (dict(seed=5000), "seed"), (dict(device="tpu"), "device"),
     (dict(num_joints=9), "num_joints"), (dict(frames_per_batch=500, frames=100), "exceeds"),
     (dict(frames=100_000, eval_every=50, frames_per_batch=50), "segments"),
+    (dict(obs_type="pixels", model="cnn", image_size=16), "image_size"),
 ])
 def test_bad_config_is_refused(changes, match):
     with pytest.raises(ValueError, match=match):

@@ -10,6 +10,8 @@ on. Under a profile each row is trained once per seed with that profile's `Budge
 | `action-space` | dqn (single), ppo (vectorized), iql, vdn, qmix, ippo, mappo (joint-as-agent) | Table 2 |
 | `replay` | dqn with replay on (1 or 2 collector processes, or 2 sampling threads) or off | Table 3 |
 | `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
+| `sweep` | every action-space algorithm at each learning rate of `SWEEP_LRS` | the fair fight |
+| `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
 """
 from __future__ import annotations
 
@@ -173,6 +175,47 @@ def _joints_baselines(profile: str) -> list[tuple[dict, dict]]:
             for m in _JOINT_COUNTS[profile]]
 
 
+# -- the hyper-parameter sweep every algorithm gets ----------------------------------------------
+SWEEP_LRS = (1e-4, 3e-4, 1e-3)  # Adam learning rates; 3e-4 is the default of every other study
+_SWEEP_ALGOS = {"smoke": ("dqn", "vdn"), "quick": tuple(_SCHEMES), "paper": tuple(_SCHEMES)}
+
+
+def _sweep_rows(profile: str) -> list[RunSpec]:
+    lrs = SWEEP_LRS[::2] if profile == "smoke" else SWEEP_LRS
+    return [RunSpec(f"{algo} lr={lr:g}", {"algo": algo, "scheme": _SCHEMES[algo], "lr": f"{lr:g}"},
+                    dict(algo=algo, lr=lr, **_STATE))
+            for algo in _SWEEP_ALGOS[profile] for lr in lrs]
+
+
+def _sweep_budgets() -> dict:
+    budgets = _state_budgets(15_000, 300_000)
+    quick, paper = budgets["quick"], budgets["paper"]
+    return {**budgets, "quick": Budget(2, quick.final_episodes, quick.baseline_episodes,
+                                       quick.train),
+            "paper": Budget(3, paper.final_episodes, paper.baseline_episodes, paper.train)}
+
+
+# -- every algorithm on pixels -------------------------------------------------------------------
+_PIXEL_ALGOS = {"smoke": ("dqn", "mappo"), "quick": tuple(_SCHEMES), "paper": tuple(_SCHEMES)}
+
+
+def _pixels_rows(profile: str) -> list[RunSpec]:
+    return [RunSpec(algo, {"scheme": _SCHEMES[algo], "model": "cnn"},
+                    dict(algo=algo, obs_type="pixels", model="cnn", object_set="cube"))
+            for algo in _PIXEL_ALGOS[profile]]
+
+
+_PIXELS_BUDGETS = {
+    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
+                    train={**_SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}),
+    "quick": Budget(seeds=3, final_episodes=50, baseline_episodes=100,
+                    train=dict(frames=5000, eval_every=1250, eval_episodes=10,
+                               buffer_size=5000)),
+    "paper": Budget(seeds=5, final_episodes=100, baseline_episodes=200,
+                    train=dict(frames=200_000, eval_every=20_000, eval_episodes=20,
+                               buffer_size=50_000)),
+}
+
 STUDIES = {
     "depth": Study("depth", "Network depth on pixels (paper Table 1)", _DEPTH_BUDGETS,
                    _depth_rows, _cube_baselines),
@@ -183,6 +226,10 @@ STUDIES = {
                     _state_budgets(15_000, 300_000), _replay_rows, _cube_baselines),
     "joints": Study("joints", "Scaling with the number of joints (beyond the paper)",
                     _state_budgets(6_000, 200_000), _joints_rows, _joints_baselines),
+    "sweep": Study("sweep", "Learning-rate sweep: the same grid for every algorithm",
+                   _sweep_budgets(), _sweep_rows, _cube_baselines),
+    "pixels": Study("pixels", "Every algorithm on pixels (small CNN)", _PIXELS_BUDGETS,
+                    _pixels_rows, _cube_baselines),
 }
 
 

@@ -162,6 +162,12 @@ COLUMNS = {
                ("parameters (M)", _learned("parameters", 1e6, 3)),
                ("memory (MB)", _learned("megabytes", 1, 2)), _SUCCESS, _STEPS, _FRAMES_TO,
                _TRAIN_MIN, ("seeds", _seeds)],
+    "sweep": [("row", lambda g: g.label), ("algo", _column("algo")), ("scheme", _column("scheme")),
+              ("lr", _column("lr")), _SUCCESS, _STEPS, _FRAMES_TO, _TRAIN_MIN, ("seeds", _seeds)],
+    "pixels": [("row", lambda g: g.label), ("scheme", _column("scheme")),
+               ("model", _column("model")), ("parameters (M)", _learned("parameters", 1e6, 3)),
+               _SUCCESS, _STEPS, ("policy ms/step", _learned("policy_ms_per_step", 1, 2, _median)),
+               _TRAIN_MIN, _FRAMES_TO, ("seeds", _seeds)],
 }
 
 

@@ -11,6 +11,7 @@ from torch import nn
 
 ENCODERS = ("mlp", "cnn", "resnet18", "resnet34", "resnet50")
 IMAGE_ENCODERS = ENCODERS[1:]
+CNN_MIN_IMAGE_SIZE = 21  # the smallest image the small CNN's 5/5/3 stride-2 convolutions fit
 
 
 class _FlattenBatch(nn.Module):

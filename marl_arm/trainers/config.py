@@ -9,7 +9,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from marl_arm.envs.config import ArmGraspConfig
-from marl_arm.models.encoders import ENCODERS, IMAGE_ENCODERS
+from marl_arm.models.encoders import CNN_MIN_IMAGE_SIZE, ENCODERS, IMAGE_ENCODERS
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,9 @@ class TrainConfig:
         if (self.obs_type == "pixels") != (self.model in IMAGE_ENCODERS):
             raise ValueError(f"model {self.model!r} does not fit obs_type {self.obs_type!r}: "
                              f"use mlp for state, one of {IMAGE_ENCODERS} for pixels")
+        if self.model == "cnn" and self.image_size < CNN_MIN_IMAGE_SIZE:
+            raise ValueError(f"image_size must be at least {CNN_MIN_IMAGE_SIZE} for the cnn "
+                             f"(three strided convolutions), got {self.image_size}")
         if self.continuous and self.spec.family != "policy":
             raise ValueError(f"continuous actions need ppo, ippo or mappo, not {self.algo!r}")
         for name in ("frames", "frames_per_batch", "workers", "buffer_size", "batch_size",
