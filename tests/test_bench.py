@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 
 import numpy as np
 import pytest
@@ -98,6 +99,19 @@ def test_ray_tasks_give_the_tables_of_a_local_run(smoke, tmp_path):
         ray.shutdown()
     assert _comparable_rows(tmp_path / "joints") == _comparable_rows(smoke / "joints")
     assert _comparable_cells(tmp_path / "joints") == _comparable_cells(smoke / "joints")
+
+
+def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
+    shutil.copytree(smoke / "replay", tmp_path / "replay")
+    meta_path = tmp_path / "replay" / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    legacy = {**{k: v for k, v in meta.items() if k != "invocations"},
+              "command": "an earlier command", "git_commit": "0" * 40}
+    meta_path.write_text(json.dumps(legacy))  # the layout written before the history was kept
+    again = _bench("replay", tmp_path)
+    assert [i["command"] for i in again["invocations"]] == ["an earlier command", "test replay"]
+    assert again["invocations"][1]["execution"]["jobs_run_this_invocation"] == 0
+    assert again["git_commit"] == "0" * 40  # the commit of the invocation that trained
 
 
 @pytest.mark.parametrize("argv,match", [
