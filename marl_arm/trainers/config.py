@@ -67,7 +67,7 @@ class TrainConfig:
     updates_per_batch: int = _opt(25, "gradient steps per collected batch (value-based)")
     lr: float = _opt(3e-4, "Adam learning rate")
     gamma: float = _opt(0.95, "discount")
-    double_dqn: bool = _opt(True, "double Q-learning targets")
+    double_dqn: bool = _opt(True, "double Q-learning targets (dqn, iql, vdn, qmix)")
     tau: float = _opt(0.005, "soft target-network update rate")
     target_update_period: int = _opt(250, "hard target-network copy every N updates (0: soft)")
     huber: bool = _opt(True, "Huber (smooth L1) TD loss instead of squared error")

@@ -1,8 +1,9 @@
 """Q-learning agents: `dqn` on the single face, `iql`, `vdn`, `qmix` on the joint-as-agent face.
 
 Built from TorchRL parts: `QValueModule` for the greedy action, `EGreedyModule` for exploration,
-`DQNLoss` (double-DQN option) for dqn and iql, `QMixerLoss` with `VDNMixer`/`QMixer` (which sees
-the global `state()`) for vdn and qmix, `SoftUpdate` or `HardUpdate` for the target networks.
+`DQNLoss` (double-DQN option) for dqn and iql, `QMixerLoss` (or its double-Q form,
+`DoubleQMixerLoss`) with `VDNMixer`/`QMixer` (which sees the global `state()`) for vdn and qmix,
+`SoftUpdate` or `HardUpdate` for the target networks.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from torchrl.objectives.multiagent import QMixerLoss
 from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.env_factory import GROUP, EnvKeys
+from marl_arm.trainers.mixing_loss import DoubleQMixerLoss
 from marl_arm.trainers.normalization import observation_statistics
 
 
@@ -90,7 +92,8 @@ class ValueAgent:
                 QMixer(state_shape=state_shape, mixing_embed_dim=32,
                        n_agents=config.num_joints, device="cpu"),
                 in_keys=[self.chosen_value_key, "state"], out_keys=["chosen_action_value"])
-        loss = QMixerLoss(self.policy, mixer_net, delay_value=True,
+        loss_class = DoubleQMixerLoss if config.double_dqn else QMixerLoss
+        loss = loss_class(self.policy, mixer_net, delay_value=True,
                           loss_function=self._loss_function,
                           action_space=env.full_action_spec_unbatched[self.keys.action])
         loss.set_keys(action_value=self.action_value_key, local_value=self.chosen_value_key,

@@ -1,0 +1,57 @@
+"""The mixing learners' double-Q target, checked by hand on a real rollout of the real env."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+from marl_arm.trainers import TrainConfig
+from marl_arm.trainers.env_factory import GROUP, make_env
+from marl_arm.trainers.mixing_loss import DoubleQMixerLoss
+from marl_arm.trainers.value_based import ValueAgent
+
+
+def _q_values(loss, params, tensordict) -> torch.Tensor:
+    """Every agent's Q-values `[B, n_agents, n_actions]` under `params`."""
+    out = tensordict.clone(False)
+    with torch.no_grad(), params.to_module(loss.local_value_network):
+        loss.local_value_network(out)
+    return out.get((GROUP, "action_value"))
+
+
+@pytest.fixture(scope="module")
+def vdn_batch(tmp_path_factory):
+    config = TrainConfig(algo="vdn", frames=100, frames_per_batch=100, eval_every=100,
+                         max_cycles=10, out=str(tmp_path_factory.mktemp("run")))
+    env = make_env(config)
+    agent = ValueAgent(config, env)
+    torch.manual_seed(0)
+    batch = agent.prepare(env.rollout(8, policy=agent.collector_policy, break_when_any_done=False))
+    env.close()
+    batch.set(("next", "terminated"), torch.zeros_like(batch.get(("next", "terminated"))))
+    batch.get(("next", "terminated"))[3] = True
+    with torch.no_grad():  # targets that disagree with the online network
+        for target in agent.loss.target_local_value_network_params.values(True, True):
+            target.add_(0.5 * torch.randn_like(target))
+    return config, agent, batch
+
+
+def test_vdn_and_qmix_use_double_q_targets_by_default(vdn_batch):
+    config, agent, _ = vdn_batch
+    assert config.double_dqn and isinstance(agent.loss, DoubleQMixerLoss)
+
+
+def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(vdn_batch):
+    config, agent, batch = vdn_batch
+    loss = agent.loss
+    following = batch.get("next")
+    online = _q_values(loss, loss.local_value_network_params, following)
+    target = _q_values(loss, loss.target_local_value_network_params, following)
+    reward = following.get("reward").squeeze(-1)
+    alive = (~following.get("terminated").squeeze(-1)).float()
+    chosen = target.gather(-1, online.argmax(-1, keepdim=True)).squeeze(-1).sum(-1)  # VDN: sum
+    expected = reward + config.gamma * alive * chosen
+    assert torch.allclose(loss.td_target(batch), expected, atol=1e-6)
+    assert expected[3] == pytest.approx(float(reward[3]))  # no bootstrap past a termination
+    plain_max = reward + config.gamma * alive * target.max(-1).values.sum(-1)
+    assert not torch.allclose(plain_max, expected)  # the test tells double Q from plain max
+    assert torch.isfinite(loss(batch)["loss"])
