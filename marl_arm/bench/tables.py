@@ -183,7 +183,21 @@ def build_table(study: str, rows: list[dict]) -> Table:
              f"rate over episodes with a Wilson 95% interval. Converging: the first evaluation "
              f"during training with success >= {CONVERGED_SUCCESS:.0%} (median over the seeds "
              f"that reached it)."]
+    if study == "sweep":
+        notes.append(_best_learning_rates(groups))
     return Table([name for name, _ in columns], body, success, notes)
+
+
+def _best_learning_rates(groups: list[RowGroup]) -> str:
+    """The sweep's verdict: each algorithm's learning rate with the highest success IQM."""
+    best: dict = {}
+    for group in groups:
+        if group.kind == "learned":
+            algo, rate = group.columns["algo"], group.success()[0]
+            if algo not in best or rate > best[algo][1]:
+                best[algo] = (group.columns["lr"], rate)
+    return "Best learning rate per algorithm (success IQM): " + ", ".join(
+        f"{algo} {lr} ({rate:.2f})" for algo, (lr, rate) in best.items()) + "."
 
 
 def _chart_label(group: RowGroup) -> str:
