@@ -85,9 +85,9 @@ def table_chart(table: Table, title: str, path: str) -> str:
     positions = np.arange(len(labels))[::-1]
     axis.barh(positions, rates, xerr=errors, color=colours, capsize=3)
     for position, rate, high in zip(positions, rates, errors[1] + rates):
-        axis.text(min(high + 0.01, 0.93), position, f"{rate:.2f}", va="center", fontsize=7)
+        axis.text(high + 0.01, position, f"{rate:.2f}", va="center", fontsize=7)
     axis.set_yticks(positions, labels, fontsize=8)
-    axis.set_xlim(0, 1.02)
+    axis.set_xlim(0, 1.08)  # room for the label right of a bar whose interval ends at 1
     axis.set_xlabel("held-out success rate (learned: IQM over seeds; grey: baselines)")
     axis.axvline(CONVERGED_SUCCESS, color="grey", linestyle=":", linewidth=1)
     axis.grid(axis="x", alpha=0.3)
