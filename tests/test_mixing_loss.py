@@ -35,9 +35,14 @@ def vdn_batch(tmp_path_factory):
     return config, agent, batch
 
 
-def test_vdn_and_qmix_use_double_q_targets_by_default(vdn_batch):
+def test_vdn_and_qmix_use_double_q_targets_by_default(vdn_batch, tmp_path):
     config, agent, _ = vdn_batch
     assert config.double_dqn and isinstance(agent.loss, DoubleQMixerLoss)
+    qmix = config.replace(algo="qmix", out=str(tmp_path))
+    env = make_env(qmix)
+    assert isinstance(ValueAgent(qmix, env).loss, DoubleQMixerLoss)
+    assert not isinstance(ValueAgent(qmix.replace(double_dqn=False), env).loss, DoubleQMixerLoss)
+    env.close()
 
 
 def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(vdn_batch):

@@ -15,7 +15,7 @@ on. Under a profile each row is trained once per seed with that profile's `Budge
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 PROFILES = ("smoke", "quick", "paper")
 NUM_ACTIONS = 3  # actions_per_joint in every study: the paper's three choices per joint
@@ -189,10 +189,8 @@ def _sweep_rows(profile: str) -> list[RunSpec]:
 
 def _sweep_budgets() -> dict:
     budgets = _state_budgets(15_000, 300_000)
-    quick, paper = budgets["quick"], budgets["paper"]
-    return {**budgets, "quick": Budget(2, quick.final_episodes, quick.baseline_episodes,
-                                       quick.train),
-            "paper": Budget(3, paper.final_episodes, paper.baseline_episodes, paper.train)}
+    return {**budgets, "quick": replace(budgets["quick"], seeds=2),
+            "paper": replace(budgets["paper"], seeds=3)}
 
 
 # -- every algorithm on pixels -------------------------------------------------------------------

@@ -120,6 +120,13 @@ def _learned(name: str, scale: float = 1.0, digits: int = 1, how=iqm):
     return cell
 
 
+def _frames_per_second(group: RowGroup) -> str:
+    """Training frames per second of wall clock, mean over seeds (evaluations included)."""
+    if group.kind == "baseline":
+        return "–"
+    return _num(float(np.mean(group.values("frames") / group.values("wall_s"))), 1)
+
+
 def _column(name: str):
     return lambda group: str(group.columns.get(name, "–"))
 
@@ -144,7 +151,8 @@ COLUMNS = {
               ("parameters (M)", _learned("parameters", 1e6, 2)),
               ("memory (MB)", _learned("megabytes", 1, 1)), _SUCCESS, _STEPS,
               ("policy ms/step", _learned("policy_ms_per_step", 1, 1, _median)),
-              ("s per task", _learned("seconds_per_task", 1, 2)), ("seeds", _seeds),
+              ("s per task", _learned("seconds_per_task", 1, 2)),
+              ("training frames/s", _frames_per_second), ("seeds", _seeds),
               ("paper memory", _paper("memory")), ("paper steps", _paper("steps")),
               ("paper policy s/step", _paper("policy_s")), ("paper s/task", _paper("task_s"))],
     "action-space": [("row", lambda g: g.label), ("scheme", _column("scheme")),
@@ -167,7 +175,8 @@ COLUMNS = {
     "pixels": [("row", lambda g: g.label), ("scheme", _column("scheme")),
                ("model", _column("model")), ("parameters (M)", _learned("parameters", 1e6, 3)),
                _SUCCESS, _STEPS, ("policy ms/step", _learned("policy_ms_per_step", 1, 2, _median)),
-               _TRAIN_MIN, _FRAMES_TO, ("seeds", _seeds)],
+               _TRAIN_MIN, ("training frames/s", _frames_per_second), _FRAMES_TO,
+               ("seeds", _seeds)],
 }
 
 
@@ -183,8 +192,7 @@ def build_table(study: str, rows: list[dict]) -> Table:
              f"rate over episodes with a Wilson 95% interval. Converging: the first evaluation "
              f"during training with success >= {CONVERGED_SUCCESS:.0%} (median over the seeds "
              f"that reached it)."]
-    if study == "sweep":
-        notes.append(_best_learning_rates(groups))
+    notes += [note(groups) for note in EXTRA_NOTES.get(study, ())]
     return Table([name for name, _ in columns], body, success, notes)
 
 
@@ -198,6 +206,9 @@ def _best_learning_rates(groups: list[RowGroup]) -> str:
                 best[algo] = (group.columns["lr"], rate)
     return "Best learning rate per algorithm (success IQM): " + ", ".join(
         f"{algo} {lr} ({rate:.2f})" for algo, (lr, rate) in best.items()) + "."
+
+
+EXTRA_NOTES = {"sweep": (_best_learning_rates,)}  # study -> notes computed from its row groups
 
 
 def _chart_label(group: RowGroup) -> str:
