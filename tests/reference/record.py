@@ -1,0 +1,34 @@
+"""Record the reference metrics of short seeded training runs: `python tests/reference/record.py`.
+
+`reference_runs.json` holds, for each tiny configuration that `tests/test_trainers.py` trains, the
+run's `metrics.jsonl` rows (losses, epsilon, evaluations) and a fingerprint of its final weights.
+The tests train the same configurations and require the same numbers, so a restructuring that
+changes what a seeded run learns fails them. Re-record only when a change of the learning itself
+is intended, and say so in the commit.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from reference.cases import REFERENCE_CASES, run_case  # noqa: E402
+
+
+def main() -> None:
+    records = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        for name, flat in REFERENCE_CASES.items():
+            records[name] = {"config": flat, **run_case(flat, os.path.join(scratch, name))}
+            print(name, records[name]["weights"])
+    with open(os.path.join(HERE, "reference_runs.json"), "w") as stream:
+        json.dump(records, stream, indent=1, sort_keys=True)
+        stream.write("\n")
+
+
+if __name__ == "__main__":
+    main()
