@@ -15,7 +15,7 @@ import sys
 
 from marl_arm.atomic import write_json_atomic, write_text_atomic
 from marl_arm.provenance import provenance
-from marl_arm.trainers import Trainer, TrainConfig
+from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.metrics import read_metrics
 from marl_arm.trainers.trainer import evaluate_run
 

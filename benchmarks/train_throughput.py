@@ -23,7 +23,7 @@ import torch
 from marl_arm.atomic import write_json_atomic, write_text_atomic
 from marl_arm.models import SingleNetwork, parameter_count, parameter_megabytes
 from marl_arm.provenance import provenance
-from marl_arm.trainers import ALGORITHMS, Trainer, TrainConfig
+from marl_arm.trainers import ALGORITHMS, TrainConfig, Trainer
 from marl_arm.trainers.metrics import read_metrics
 
 

@@ -56,7 +56,7 @@ def _config_from(args: argparse.Namespace, config_class, skip=("command", "run")
 
 
 def _train(args: argparse.Namespace) -> None:
-    from marl_arm.trainers import Trainer, TrainConfig
+    from marl_arm.trainers import TrainConfig, Trainer
 
     final = Trainer(_config_from(args, TrainConfig), resume=args.resume).run()
     print(_format_eval(final))

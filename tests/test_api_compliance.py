@@ -9,8 +9,13 @@ import numpy as np
 import pettingzoo
 import pytest
 from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import (api_test, max_cycles_test, parallel_api_test, parallel_seed_test,
-                             render_test)
+from pettingzoo.test import (
+    api_test,
+    max_cycles_test,
+    parallel_api_test,
+    parallel_seed_test,
+    render_test,
+)
 from pettingzoo.test.render_test import collect_render_results
 from pettingzoo.utils.conversions import parallel_to_aec
 

@@ -10,7 +10,7 @@ import torch
 
 from conftest import kill_cli_when
 from marl_arm.cli import main as cli_main
-from marl_arm.trainers import ALGORITHMS, Trainer, TrainConfig
+from marl_arm.trainers import ALGORITHMS, TrainConfig, Trainer
 from marl_arm.trainers.checkpoint import load_checkpoint
 from marl_arm.trainers.metrics import read_metrics
 from marl_arm.trainers.trainer import evaluate_run

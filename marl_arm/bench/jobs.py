@@ -43,7 +43,7 @@ def run_job(job: dict, torch_threads: int | None = None) -> dict:
 
 def _train(job: dict) -> dict:
     from marl_arm.models import parameter_count, parameter_megabytes
-    from marl_arm.trainers import Trainer, TrainConfig
+    from marl_arm.trainers import TrainConfig, Trainer
     from marl_arm.trainers.metrics import read_metrics
     from marl_arm.trainers.trainer import evaluate_agent
 

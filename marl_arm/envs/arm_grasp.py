@@ -26,8 +26,12 @@ from pettingzoo import ParallelEnv
 
 from marl_arm.envs import actions as action_checks
 from marl_arm.envs.config import ArmGraspConfig
-from marl_arm.envs.joint_map import (agent_names, choice_increments, controlled_joints,
-                                     wrist_is_coupled)
+from marl_arm.envs.joint_map import (
+    agent_names,
+    choice_increments,
+    controlled_joints,
+    wrist_is_coupled,
+)
 from marl_arm.envs.observations import agent_observations, global_state, state_size
 from marl_arm.sim.grasp import attempt_grasp, should_trigger
 from marl_arm.sim.kinematics import wrist_down

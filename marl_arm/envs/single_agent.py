@@ -12,8 +12,8 @@ step is one step of the wrapped `ArmGraspEnv`.
 """
 from __future__ import annotations
 
-import numpy as np
 import gymnasium
+import numpy as np
 from gymnasium import spaces
 
 from marl_arm.envs.actions import EpisodeOverError, discrete_choice

@@ -51,7 +51,7 @@ def comparable_rows(rows: list[dict]) -> list[dict]:
 
 def run_case(flat: dict, out: str) -> dict:
     """Train `flat` into `out`; its comparable metrics rows and final-weights fingerprint."""
-    from marl_arm.trainers import Trainer, TrainConfig
+    from marl_arm.trainers import TrainConfig, Trainer
     from marl_arm.trainers.metrics import read_metrics
 
     trainer = Trainer(TrainConfig(**flat, out=out))
