@@ -60,8 +60,8 @@ class ScriptedIKPolicy:
 
     Each step it solves the reduced-chain IK for a grasp-point goal above the nearest object
     (hovering until the grasp point is within `ALIGN_TOLERANCE_M` of it in x-y, or no choice
-    has for `STALL_STEPS` steps near it, then going down through the trigger height) and picks, per joint, the choice whose increment brings the
-    joint's target closest to the IK solution.
+    has for `STALL_STEPS` steps near it, then going down through the trigger height) and picks,
+    per joint, the choice whose increment brings the joint's target closest to the IK solution.
     """
 
     def __init__(self):

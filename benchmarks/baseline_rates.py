@@ -61,8 +61,8 @@ def main() -> None:
     table = markdown(record)
     write_text_atomic(os.path.join(args.out, "baseline_rates.md"),
                       f"# Reference controllers\n\n`{record['command']}`, seeds "
-                      f"{record['seeds'][0]}..{record['seeds'][1]}, commit `{record['git_commit']}`, "
-                      f"{record['utc']}.\n\n{table}")
+                      f"{record['seeds'][0]}..{record['seeds'][1]}, "
+                      f"commit `{record['git_commit']}`, {record['utc']}.\n\n{table}")
     print(table)
 
 

@@ -72,8 +72,8 @@ def markdown(record: dict) -> str:
     lines = [f"# Learning on the state task\n\n`{record['command']}`, seed {record['seed']}, "
              f"commit `{record['git_commit']}`, {record['utc']}, {record['machine']['cpu']} "
              f"({record['machine']['usable_cores']} cores).\n",
-             "| algo | frames | wall clock (min) | success (final eval) | 95% CI | steps per success |"
-             " policy ms/step |", "|---|---|---|---|---|---|---|"]
+             "| algo | frames | wall clock (min) | success (final eval) | 95% CI "
+             "| steps per success | policy ms/step |", "|---|---|---|---|---|---|---|"]
     for r in record["results"]:
         f = r["final"]
         lines.append(f"| {r['algo']} | {r['config']['frames']} | {r['wall_s'] / 60:.1f} | "

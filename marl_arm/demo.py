@@ -41,8 +41,9 @@ def run_demo(config: DemoConfig) -> dict:
         rows[name] = {"success_rate": stats.success_rate, "ci95": [low, high],
                       "mean_success_steps": stats.mean_success_steps,
                       "seconds_per_episode": stats.seconds / config.episodes}
+    last_seed = config.seed + config.episodes - 1
     print(f"\n{config.episodes} episodes on object_set={config.object_set!r}, "
-          f"num_joints={config.num_joints}, seeds {config.seed}..{config.seed + config.episodes - 1}")
+          f"num_joints={config.num_joints}, seeds {config.seed}..{last_seed}")
     print(f"{'controller':<10} {'success':>8} {'95% CI':>14} {'steps':>6}")
     for name, row in rows.items():
         print(f"{name:<10} {row['success_rate']:>8.2f} "

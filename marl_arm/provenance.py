@@ -23,8 +23,9 @@ def machine_info() -> dict:
     memory_gib = None
     if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         memory_gib = round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1)
-    return {"cpu": cpu, "logical_cores": os.cpu_count(), "usable_cores": len(os.sched_getaffinity(0)),
-            "memory_gib": memory_gib, "os": platform.platform(), "python": platform.python_version()}
+    return {"cpu": cpu, "logical_cores": os.cpu_count(),
+            "usable_cores": len(os.sched_getaffinity(0)), "memory_gib": memory_gib,
+            "os": platform.platform(), "python": platform.python_version()}
 
 
 def package_versions() -> dict:

@@ -40,7 +40,7 @@ def job_rows(job: dict, result: dict) -> list[dict]:
 
 
 def write_runs(study_dir: str, jobs: list[dict], name: str = RUNS_NAME) -> str:
-    """Rewrite `study_dir/<name>` from the finished ones of `jobs` (atomically); returns its path."""
+    """Rewrite `study_dir/<name>` from the finished `jobs` (atomically); returns its path."""
     lines = []
     for job in filter(is_finished, jobs):
         lines += [json.dumps(row, sort_keys=True) for row in job_rows(job, read_result(job))]

@@ -1,4 +1,4 @@
-"""ArmGrasp: a Kuka iiwa fetches an object from a tray, one agent per joint (PettingZoo ParallelEnv).
+"""ArmGrasp: a Kuka iiwa fetches an object from a tray, an agent per joint (PettingZoo ParallelEnv).
 
 | | |
 |---|---|
@@ -17,7 +17,7 @@ Arguments (all keyword, the same on every face; see `ArmGraspConfig` for default
 While J5 is not an agent it keeps the gripper pointing down (`J5 = pi - J1 + J3`); joints that are
 neither agents nor J5 hold their home angle. Increments move the joints' position targets (not
 the measured angles), so a seeded episode is a pure function of the seed and the actions.
-"""
+"""  # noqa: E501 (the table's rows)
 from __future__ import annotations
 
 import numpy as np
@@ -154,7 +154,7 @@ class ArmGraspEnv(ParallelEnv):
         self._targets_rad = np.clip(targets, limits.lower_rad, limits.upper_rad)
 
     def _shaping_potential(self) -> float:
-        """-scale * (horizontal distance + VERTICAL_WEIGHT * vertical distance) to the nearest object.
+        """-scale * (horizontal + VERTICAL_WEIGHT * vertical distance) to the nearest object.
 
         Horizontal alignment is weighted four times vertical approach: with plain 3D distance,
         diving is the quickest way to raise the potential, and a learner dives onto the floor

@@ -9,7 +9,7 @@
 The observation is the shared camera image (pixels) or the global `state()` vector (state); the
 reward is the team reward; `info` is the agents' shared info. Nothing is simulated here: every
 step is one step of the wrapped `ArmGraspEnv`.
-"""
+"""  # noqa: E501 (the table's rows)
 from __future__ import annotations
 
 import gymnasium

@@ -21,7 +21,8 @@ def _cases() -> dict:
                                        image_size=32)
     for algo in ("ppo", "mappo"):
         cases[f"{algo}-continuous"] = dict(TINY, algo=algo, continuous=True)
-    for name, changes in (("no-replay", dict(replay=False)), ("prioritized", dict(prioritized=True)),
+    for name, changes in (("no-replay", dict(replay=False)),
+                          ("prioritized", dict(prioritized=True)),
                           ("hard-target", dict(target_update_period=3, huber=False))):
         cases[f"dqn-{name}"] = dict(TINY, algo="dqn", **changes)
     cases["vdn-unshared"] = dict(TINY, algo="vdn", share_params=False)
