@@ -4,8 +4,12 @@
 VENV ?= .venv
 PYTHON ?= python3
 BIN := $(VENV)/bin
+# pybullet's own KukaDiverseObjectEnv (the seed paper's env) runs only beside the retired gym, in a
+# venv of its own (see benchmarks/reference_kukadiverse.py).
+REFERENCE_VENV ?= .venv-reference
+REFERENCE_PACKAGES := pybullet==3.2.7 gym==0.23.1 numpy==1.26.4 setuptools==69.5.1
 
-.PHONY: install demo test test-slow speed
+.PHONY: install demo test test-slow speed lint reference-venv reference
 
 install: $(VENV)/.installed
 
@@ -26,3 +30,17 @@ test-slow: install
 
 speed: install
 	$(BIN)/python benchmarks/env_throughput.py
+
+lint: install
+	$(BIN)/ruff check marl_arm baselines benchmarks tests
+
+reference-venv: $(REFERENCE_VENV)/.installed
+
+$(REFERENCE_VENV)/.installed:
+	$(PYTHON) -m venv $(REFERENCE_VENV)
+	$(REFERENCE_VENV)/bin/pip install --quiet $(REFERENCE_PACKAGES)
+	touch $@
+
+reference: reference-venv
+	$(REFERENCE_VENV)/bin/python benchmarks/reference_kukadiverse.py \
+		--out results/speed/kukadiverse_reference.json

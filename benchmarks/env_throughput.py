@@ -1,4 +1,4 @@
-"""Env throughput: steps per second with random actions, resets included; where the time goes; memory.
+"""Env throughput: steps per second with random actions, resets included; the time split; memory.
 
     python benchmarks/env_throughput.py                 # everything, writes results/speed/
     python benchmarks/env_throughput.py --seconds 5 --no-memory
@@ -9,6 +9,10 @@ started together; the figure is the sum of the per-process rates). The split run
 with timers around the physics of the actions, the render, the automatic grasp and the reset;
 what is left is Python overhead. The memory check steps 20,000 times with a reset every 20 steps
 (1,000 resets) and reports the growth of resident memory after the first 100 steps.
+
+Beside ours, in the same session, pybullet's own KukaDiverseObjectEnv (the seed paper's env) is
+timed by `reference_kukadiverse.py` in the venv that `make reference-venv` creates (it needs the
+retired gym); without that venv the reference is skipped with a note.
 """
 from __future__ import annotations
 
@@ -148,16 +152,28 @@ def memory_growth(obs_type: str, image_size: int, steps: int = 20_000,
             "rss_growth_mb": round(growth, 1)}
 
 
-def kuka_diverse_reference(python: str, script: str, seconds: float) -> dict:
-    """Steps per second of pybullet's KukaDiverseObjectEnv (48x48, one object), run by `python`."""
+REFERENCE_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                "reference_kukadiverse.py")
+REFERENCE_PYTHON = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                ".venv-reference", "bin", "python")
+
+
+def kuka_diverse_reference(python: str, seconds: float) -> dict:
+    """pybullet's KukaDiverseObjectEnv (48x48, one object) timed by `reference_kukadiverse.py`.
+
+    `python` is that of the venv `make reference-venv` creates (the env needs the retired gym);
+    returns the script's JSON record (rate, settings, that venv's package versions) less the
+    machine, which is this one.
+    """
+    import json
     import subprocess
 
-    output = subprocess.run([python, script, str(seconds), "48"], capture_output=True,
-                            text=True, check=True).stdout
-    rate = float(next(line.split("=")[1] for line in output.splitlines()
-                      if line.startswith("steps_per_s=")))
-    return {"env": "KukaDiverseObjectEnv", "image_size": 48, "steps_per_s": rate,
-            "command": f"{python} {script} {seconds} 48"}
+    command = [python, REFERENCE_SCRIPT, "--seconds", str(seconds), "--image-size", "48"]
+    output = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+    record = json.loads(next(line for line in reversed(output.splitlines())
+                             if line.startswith("{")))
+    return {key: record[key] for key in ("env", "settings", "steps", "episodes", "steps_per_s",
+                                         "success_rate", "versions", "command")}
 
 
 def main() -> None:
@@ -170,17 +186,20 @@ def main() -> None:
     parser.add_argument("--image-size", type=int, default=64, help="pixel observation size")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory check")
     parser.add_argument("--out", default="results/speed", help="folder for the results")
-    parser.add_argument("--reference-python", default=None,
-                        help="python of a venv with gym 0.26 to time pybullet's own "
-                             "KukaDiverseObjectEnv beside ours (see ../shared/tools/README.md)")
-    parser.add_argument("--reference-script", default="../shared/tools/ref_kukadiverse.py",
-                        help="the KukaDiverseObjectEnv timing script")
+    parser.add_argument("--reference-python", default=REFERENCE_PYTHON,
+                        help="python of the venv `make reference-venv` creates, to time "
+                             "pybullet's own KukaDiverseObjectEnv beside ours (skipped, "
+                             "with a note, where it does not exist)")
+    parser.add_argument("--no-reference", action="store_true",
+                        help="skip the KukaDiverseObjectEnv reference")
     args = parser.parse_args()
     reference = None
-    if args.reference_python:
-        reference = kuka_diverse_reference(args.reference_python, args.reference_script,
-                                           args.seconds)
+    if not args.no_reference and os.path.exists(args.reference_python):
+        reference = kuka_diverse_reference(args.reference_python, args.seconds)
         print(reference, flush=True)
+    elif not args.no_reference:
+        print(f"KukaDiverseObjectEnv reference skipped: no {args.reference_python}; "
+              "`make reference-venv` creates it", flush=True)
     rows = [throughput(obs, args.image_size, procs, args.seconds)
             for obs in ("pixels", "state") for procs in (1, 2)]
     for row in rows:
@@ -210,10 +229,13 @@ def _markdown(record: dict) -> str:
     reference = record.get("kuka_diverse_reference")
     if reference:
         ours = by[("pixels", 1)]
+        size = record["throughput"][0]["image_size"]
         lines += ["", f"pybullet's KukaDiverseObjectEnv, same session, 48x48 pixels, one process: "
-                      f"{reference['steps_per_s']} steps/s; ours at {record['throughput'][0]['image_size']}"
-                      f"x{record['throughput'][0]['image_size']} pixels is "
+                      f"{reference['steps_per_s']} steps/s; ours at {size}x{size} pixels is "
                       f"{ours / reference['steps_per_s']:.1f}x faster."]
+        if reference.get("versions"):
+            lines[-1] += " Its venv: " + ", ".join(
+                f"{name} {version}" for name, version in reference["versions"].items()) + "."
     parts = sorted({k for split in record["cost_split"] for k in split["ms_per_step"]})
     lines += ["", "Cost split, one process, ms per step (resets and grasps amortised):", "",
               "| observation | " + " | ".join(parts) + " | total |",
