@@ -4,16 +4,13 @@ from __future__ import annotations
 import numpy as np
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
-from marl_arm.envs.joint_map import WRIST_PITCH_JOINT
-from marl_arm.sim.grasp import TRIGGER_HEIGHT_M
-from marl_arm.sim.kinematics import wrist_down
+from marl_arm.tasks.grasp import TRIGGER_HEIGHT_M
 
 HOVER_ABOVE_TRIGGER_M = 0.06
 DESCEND_BELOW_TRIGGER_M = 0.03
 ALIGN_TOLERANCE_M = 0.016
 STALL_TOLERANCE_M = 0.025
 STALL_STEPS = 2
-GRASP_POINT_ABOVE_TIPS_M = 0.03
 
 
 def _actions_toward(env: ArmGraspEnv, desired_rad: np.ndarray) -> dict:
@@ -31,13 +28,14 @@ def _actions_toward(env: ArmGraspEnv, desired_rad: np.ndarray) -> dict:
 def _solve_gripper_over(env: ArmGraspEnv, target_xy_m, above_trigger_m: float,
                         start_rad: np.ndarray, iters: int = 30) -> np.ndarray:
     """Joint angles (shape (7,)) with the grasp point over `target_xy_m`, `above_trigger_m` above
-    the trigger height, gripper down; solved with the controlled joints (J5 follows the wrist rule).
+    the trigger height, gripper down; solved with the controlled joints (the wrist pitch follows
+    the robot's wrist rule).
     """
-    scene = env.scene
-    height = TRIGGER_HEIGHT_M + GRASP_POINT_ABOVE_TIPS_M + above_trigger_m
+    scene, robot = env.scene, env.robot
+    height = TRIGGER_HEIGHT_M + robot.grasp_point_above_tips_m + above_trigger_m
     goal = np.array([target_xy_m[0], target_xy_m[1], scene.floor_z_m + height])
-    ik_joints = tuple(j for j in env.controlled_joints if j != WRIST_PITCH_JOINT)
-    return wrist_down(scene.kinematics.solve(goal, start_rad, ik_joints, True, iters=iters))
+    ik_joints = tuple(j for j in env.controlled_joints if j != robot.wrist_pitch_joint)
+    return robot.wrist_down(scene.kinematics.solve(goal, start_rad, ik_joints, True, iters=iters))
 
 
 class RandomPolicy:

@@ -5,6 +5,7 @@ grasp point is `--offset-m` (uniform in a disc) from the object's centre at the 
 run `attempt_grasp`, and count a success when the object rose at least `--success-m`.
 
     python benchmarks/grasp_reliability.py --object-set cube --trials 100 --offset-m 0.02
+    python benchmarks/grasp_reliability.py --robot panda
 """
 from __future__ import annotations
 
@@ -14,8 +15,10 @@ import time
 
 import numpy as np
 
-from marl_arm.sim.grasp import TRIGGER_HEIGHT_M, attempt_grasp
+from marl_arm.robots import ROBOTS
+from marl_arm.sim.grasp import attempt_grasp
 from marl_arm.sim.scene import ArmScene, SceneSpec
+from marl_arm.tasks.grasp import TRIGGER_HEIGHT_M, GraspTask
 
 
 def place_over_object(scene: ArmScene, rng: np.random.Generator, offset_m: float) -> None:
@@ -23,31 +26,33 @@ def place_over_object(scene: ArmScene, rng: np.random.Generator, offset_m: float
     radius, angle = offset_m * np.sqrt(rng.uniform()), rng.uniform(0, 2 * np.pi)
     x, y, _ = scene.object_positions()[0]
     target = np.array([x + radius * np.cos(angle), y + radius * np.sin(angle),
-                       scene.floor_z_m + TRIGGER_HEIGHT_M + 0.03])
-    arm_rad = scene.kinematics.solve(target, scene.home_rad, (0, 1, 3))
+                       scene.floor_z_m + TRIGGER_HEIGHT_M + scene.robot.grasp_point_above_tips_m])
+    arm_rad = scene.kinematics.solve(target, scene.home_rad, scene.robot.position_joints)
     scene.arm.reset(arm_rad)
 
 
 def grasp_success_rate(object_set: str, trials: int, offset_m: float, success_m: float,
-                       seed: int) -> dict:
+                       seed: int, robot: str = "kuka") -> dict:
     """Run `trials` seeded grasps; returns the success rate and timing as a dict."""
-    scene = ArmScene(SceneSpec(object_set=object_set))
+    scene = ArmScene(SceneSpec(object_set=object_set), ROBOTS[robot]())
+    task = GraspTask()
     rng = np.random.default_rng(seed)
     lifts, start = [], time.perf_counter()
     for _ in range(trials):
-        scene.reset(rng)
+        task.reset(scene, rng)
         place_over_object(scene, rng, offset_m)
         lifts.append(float(attempt_grasp(scene, couple_wrist=True).lift_heights_m.max()))
     elapsed = time.perf_counter() - start
     scene.close()
     lifts = np.array(lifts)
-    return {"object_set": object_set, "trials": trials, "offset_m": offset_m, "seed": seed,
-            "success_rate": float(np.mean(lifts >= success_m)),
+    return {"robot": robot, "object_set": object_set, "trials": trials, "offset_m": offset_m,
+            "seed": seed, "success_rate": float(np.mean(lifts >= success_m)),
             "mean_lift_m": float(lifts.mean()), "ms_per_trial": 1000 * elapsed / trials}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="kuka", choices=sorted(ROBOTS), help="the arm")
     parser.add_argument("--object-set", default="cube", help="train, test or cube")
     parser.add_argument("--trials", type=int, default=100, help="grasps to attempt")
     parser.add_argument("--offset-m", type=float, default=0.02,
@@ -56,7 +61,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the trial sequence")
     args = parser.parse_args()
     print(json.dumps(grasp_success_rate(args.object_set, args.trials, args.offset_m,
-                                        args.success_m, args.seed)))
+                                        args.success_m, args.seed, args.robot)))
 
 
 if __name__ == "__main__":

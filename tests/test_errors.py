@@ -78,29 +78,36 @@ def test_unknown_agent_space(state_env):
     ({"continuous": "yes"}, TypeError, "continuous"),
     ({"image_size": 8}, ValueError, "image_size"),
     ({"colour": "red"}, TypeError, "colour"),
+    ({"robot": "ur5"}, ValueError, r"robot must be one of \('kuka'"),
+    ({"shaping_gamma": 1.5}, ValueError, "shaping_gamma"),
+    ({"gamma": 0.9}, TypeError, "gamma"),
 ])
 def test_bad_constructor_values(kwargs, error, match):
     with pytest.raises(error, match=match):
         ArmGraspEnv(**kwargs)
 
 
-@pytest.mark.parametrize("mode,bad,error,match", [
+@pytest.mark.parametrize("face,bad,error,match", [
     ("single", 27, ValueError, r"\[0, 26\]"),
     ("single", 2.0, TypeError, "integer"),
     ("vector", np.array([1, 1]), ValueError, r"shape \(3,\)"),
     ("vector", np.array([1.0, 1.0, 1.0]), TypeError, "integer dtype"),
     ("vector", np.array([1, 3, 1]), ValueError, r"joint_1.*\[0, 2\]"),
 ])
-def test_bad_single_agent_actions(mode, bad, error, match):
-    env = ArmGraspSingleAgentEnv(mode, obs_type="state", object_set="cube")
+def test_bad_single_agent_actions(face, bad, error, match):
+    env = ArmGraspSingleAgentEnv(face, obs_type="state", object_set="cube")
     env.reset(seed=0)
     with pytest.raises(error, match=match):
         env.step(bad)
-    env.step(13 if mode == "single" else np.array([1, 1, 1]))
+    env.step(13 if face == "single" else np.array([1, 1, 1]))
 
 
-def test_single_mode_refuses_continuous():
-    with pytest.raises(ValueError, match="action_mode='vector'"):
+def test_single_face_refuses_continuous():
+    with pytest.raises(ValueError, match="face='vector'"):
         ArmGraspSingleAgentEnv("single", continuous=True)
-    with pytest.raises(ValueError, match="action_mode"):
+    with pytest.raises(ValueError, match="face.*ParallelEnv"):
         ArmGraspSingleAgentEnv("joint")
+    with pytest.raises(ValueError, match="face must be one of"):
+        ArmGraspSingleAgentEnv(face="multi")
+    with pytest.raises(TypeError, match="action_mode"):
+        ArmGraspSingleAgentEnv(action_mode="vector")

@@ -32,7 +32,7 @@ def _shaped_step(env, actions) -> float:
 
 
 def test_shaping_pays_more_for_aligning_than_for_diving():
-    env = make_env(reward_mode="shaped", shaping_scale=5.0, gamma=1.0)
+    env = make_env(reward_mode="shaped", shaping_scale=5.0, shaping_gamma=1.0)
     env.reset(seed=3)
     start = env.scene.arm.grasp_point()
     offset = env.scene.object_positions()[0] - start
@@ -53,7 +53,7 @@ def test_shaping_pays_more_for_aligning_than_for_diving():
 def test_a_failed_grasp_is_not_charged_for_the_lift_away_from_the_object():
     """Shaping measures the approach before the grasp: the grasp's 25 cm lift of an empty
     gripper would otherwise cost scale * 0.25 * 0.25 m = 0.31 on the final step."""
-    env = make_env(reward_mode="shaped", shaping_scale=5.0, gamma=1.0)
+    env = make_env(reward_mode="shaped", shaping_scale=5.0, shaping_gamma=1.0)
     env.reset(seed=3)
     rewards, info = [], {}
     while env.agents:

@@ -1,4 +1,5 @@
-"""The simulation layer on its own: joint table, floor, object sets, cache, grasp, pickling."""
+"""The simulation layer on its own, for every robot: joint table, floor, object sets, cache, grasp,
+pickling."""
 from __future__ import annotations
 
 import multiprocessing
@@ -8,9 +9,20 @@ import numpy as np
 import pytest
 
 from benchmarks_path import grasp_success_rate
+from marl_arm.robots import ROBOTS
 from marl_arm.sim.assets import object_urdfs
-from marl_arm.sim.kinematics import wrist_down
 from marl_arm.sim.scene import ArmScene, SceneSpec
+from marl_arm.tasks.grasp import GraspTask
+
+robots = pytest.mark.parametrize("robot", sorted(ROBOTS))
+
+
+def _scene(robot: str = "kuka", **spec) -> ArmScene:
+    return ArmScene(SceneSpec(**spec), ROBOTS[robot]())
+
+
+def _reset(scene: ArmScene, rng: np.random.Generator) -> None:
+    GraspTask(num_objects=scene.spec.num_objects).reset(scene, rng)
 
 
 def test_object_sets_split_like_kuka_diverse():
@@ -23,34 +35,44 @@ def test_object_sets_split_like_kuka_diverse():
         object_urdfs("kitchen")
 
 
-def test_joint_table_comes_from_the_model():
-    scene = ArmScene(SceneSpec(object_set="cube"))
+@robots
+def test_joint_table_comes_from_the_model(robot):
+    scene = _scene(robot, object_set="cube")
     assert scene.arm.arm_joints == tuple(range(7))
     assert np.all(scene.arm.limits.lower_rad < 0) and np.all(scene.arm.limits.upper_rad > 0)
     assert scene.floor_z_m == pytest.approx(-0.175, abs=0.01)
 
 
-def test_wrist_rule_points_the_gripper_down():
-    scene = ArmScene(SceneSpec(object_set="cube"))
-    for j1, j3 in [(0.6, -1.2), (1.0, -1.0), (1.3, -0.6)]:
-        q = wrist_down(np.array([0.1, j1, 0.0, j3, 0.0, 0.0, 0.0]))
-        scene.arm.reset(q)
+@robots
+def test_wrist_rule_points_the_gripper_down(robot):
+    scene = _scene(robot, object_set="cube")
+    home = scene.home_rad
+    for d1, d3 in [(-0.3, -0.2), (0.0, 0.0), (0.3, 0.4)]:
+        q = home.copy()
+        q[1] += d1
+        q[3] += d3
+        scene.arm.reset(scene.robot.wrist_down(q))
         tips = scene.arm.fingertip_positions()
         assert abs(tips[0, 2] - tips[1, 2]) < 2e-3
+        flange = scene._p.getLinkState(scene.arm.body, scene.arm.arm_joints[-1])[5]
+        axis = np.array(scene._p.getMatrixFromQuaternion(flange)).reshape(3, 3)[:, 2]
+        np.testing.assert_allclose(axis, [0.0, 0.0, -1.0], atol=1e-3)  # the flange points down
 
 
-def test_home_pose_is_above_the_tray_centre():
-    scene = ArmScene(SceneSpec(object_set="cube"))
-    scene.reset(np.random.default_rng(0))
+@robots
+def test_home_pose_is_above_the_tray_centre(robot):
+    scene = _scene(robot, object_set="cube")
+    _reset(scene, np.random.default_rng(0))
     point = scene.arm.grasp_point()
     assert point[2] - scene.floor_z_m == pytest.approx(0.20, abs=0.02)
+    np.testing.assert_allclose(point[:2], [0.62, 0.075], atol=0.01)
 
 
 def test_objects_rest_on_the_floor_inside_the_tray():
-    scene = ArmScene(SceneSpec(object_set="train", num_objects=3))
+    scene = _scene(object_set="train", num_objects=3)
     rng = np.random.default_rng(4)
     for _ in range(5):
-        scene.reset(rng)
+        _reset(scene, rng)
         positions = scene.object_positions()
         assert positions.shape == (3, 3)
         assert np.all(np.abs(positions[:, 0] - 0.62) < 0.16)
@@ -62,11 +84,11 @@ def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):
     import marl_arm.sim.scene as scene_module
 
     monkeypatch.setattr(scene_module, "REBUILD_AFTER_LOADS", 5)
-    scene = ArmScene(SceneSpec(object_set="train"))
+    scene = _scene(object_set="train")
     rng = np.random.default_rng(0)
     arms = set()
     for _ in range(12):
-        scene.reset(rng)
+        _reset(scene, rng)
         arms.add(id(scene.arm))
         assert scene._cache.loads <= 5
     assert len(arms) >= 2
@@ -74,10 +96,10 @@ def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):
 
 
 def test_parked_objects_are_invisible_and_static():
-    scene = ArmScene(SceneSpec(object_set="train"))
+    scene = _scene(object_set="train")
     rng = np.random.default_rng(0)
     for _ in range(6):
-        scene.reset(rng)
+        _reset(scene, rng)
     parked = [b for b in scene._cache.bodies() if b not in scene.objects]
     assert len(parked) >= 3
     for body in parked:
@@ -88,25 +110,28 @@ def test_parked_objects_are_invisible_and_static():
 
 def test_an_object_is_loaded_once():
     rng = np.random.default_rng(0)
-    cube = ArmScene(SceneSpec(object_set="cube"))
-    cube.reset(rng)
+    cube = _scene(object_set="cube")
+    _reset(cube, rng)
     first = cube.objects
-    cube.reset(rng)
+    _reset(cube, rng)
     assert cube.objects == first
 
 
+@robots
 @pytest.mark.parametrize("object_set,offset_m,required", [("cube", 0.02, 0.95),
                                                           ("train", 0.0, 0.9)])
-def test_grasp_lifts_an_object_it_is_placed_over(object_set, offset_m, required):
-    result = grasp_success_rate(object_set, trials=40, offset_m=offset_m, success_m=0.1, seed=0)
+def test_grasp_lifts_an_object_it_is_placed_over(robot, object_set, offset_m, required):
+    result = grasp_success_rate(object_set, trials=40, offset_m=offset_m, success_m=0.1, seed=0,
+                                robot=robot)
     assert result["success_rate"] >= required, result
 
 
-def test_scene_pickles_as_its_spec():
+@robots
+def test_scene_pickles_as_its_spec_and_robot(robot):
     spec = SceneSpec(object_set="cube", image_size=24)
-    clone = pickle.loads(pickle.dumps(ArmScene(spec)))
-    assert clone.spec == spec
-    clone.reset(np.random.default_rng(0))
+    clone = pickle.loads(pickle.dumps(ArmScene(spec, ROBOTS[robot]())))
+    assert clone.spec == spec and clone.robot == ROBOTS[robot]()
+    _reset(clone, np.random.default_rng(0))
     assert clone.render().shape == (24, 24, 3)
 
 

@@ -1,8 +1,9 @@
-"""ArmGrasp: a Kuka iiwa fetches an object from a tray, an agent per joint (PettingZoo ParallelEnv).
+"""ArmGrasp: an arm fetches an object from a tray, one agent per joint (PettingZoo ParallelEnv).
 
 | | |
 |---|---|
-| Agents | `joint_0 ... joint_{m-1}` (m = `num_joints`, 2..7), joints J0, J1, J3, J6, J2, J4, J5 in that order |
+| Robot | `robot="kuka"` (Kuka iiwa with gripper, default) or `"panda"` (Franka Panda), see `marl_arm.robots` |
+| Agents | `joint_0 ... joint_{m-1}` (m = `num_joints`, 2..7), the robot's joints J0, J1, J3, J6, J2, J4, J5 in that order |
 | Action space (each agent) | `Discrete(actions_per_joint)`: position-target increments evenly spaced in `[-delta, +delta]` rad; or `Box(-1, 1, (1,), float32)` times `delta` when `continuous=True` |
 | Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)`, the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`, see `marl_arm.envs.observations` |
 | State space | `Box(-inf, inf, (state_size,), float32)`: `state()`, the global state |
@@ -11,11 +12,13 @@
 | Info (each agent) | `is_success`, `lift_height` (m), `grasp_attempted`, `cycle` |
 
 Arguments (all keyword, the same on every face; see `ArmGraspConfig` for defaults and ranges):
-`num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `object_set`,
+`robot`, `num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `object_set`,
 `num_objects`, `max_cycles`, `reward_mode`, `render_mode` and the physics knobs of `ArmGraspConfig`.
 
-While J5 is not an agent it keeps the gripper pointing down (`J5 = pi - J1 + J3`); joints that are
-neither agents nor J5 hold their home angle. Increments move the joints' position targets (not
+While the wrist pitch J5 is not an agent it keeps the gripper pointing down (the robot's
+`wrist_down`: `J5 = pi - J1 + J3` on the Kuka, `J5 = J1 - J3` on the Panda); joints that are
+neither agents nor J5 hold their home angle. The env joins one robot (`marl_arm.robots`) and the
+grasp task (`marl_arm.tasks.grasp`: placement, trigger, reward, success). Increments move the joints' position targets (not
 the measured angles), so a seeded episode is a pure function of the seed and the actions.
 """  # noqa: E501 (the table's rows)
 from __future__ import annotations
@@ -33,12 +36,12 @@ from marl_arm.envs.joint_map import (
     wrist_is_coupled,
 )
 from marl_arm.envs.observations import agent_observations, global_state, state_size
-from marl_arm.sim.grasp import attempt_grasp, should_trigger
-from marl_arm.sim.kinematics import wrist_down
+from marl_arm.robots import ROBOTS
+from marl_arm.sim.grasp import attempt_grasp
 from marl_arm.sim.scene import TRAY_CENTRE_XY_M, ArmScene, SceneSpec
+from marl_arm.tasks.grasp import GraspTask
 
 RENDER_SIZE = 256
-VERTICAL_WEIGHT = 0.25
 
 
 class ArmGraspEnv(ParallelEnv):
@@ -52,8 +55,10 @@ class ArmGraspEnv(ParallelEnv):
         self.render_mode = self.config.render_mode
         self.possible_agents = agent_names(self.config.num_joints)
         self.agents: list[str] = []
-        self._joints = list(controlled_joints(self.config.num_joints))
-        self._couple_wrist = wrist_is_coupled(self.config.num_joints)
+        self.robot = ROBOTS[self.config.robot]()
+        self.task = _grasp_task(self.config)
+        self._joints = list(controlled_joints(self.robot, self.config.num_joints))
+        self._couple_wrist = wrist_is_coupled(self.robot, self.config.num_joints)
         self._increments = choice_increments(self.config.actions_per_joint, self.config.delta)
         self._action_spaces = {a: self._make_action_space() for a in self.possible_agents}
         self._observation_spaces = {a: self._make_observation_space()
@@ -63,7 +68,7 @@ class ArmGraspEnv(ParallelEnv):
         self.scene = ArmScene(SceneSpec(object_set=self.config.object_set,
                                         num_objects=self.config.num_objects,
                                         image_size=self.config.image_size,
-                                        gui=self.render_mode == "human"))
+                                        gui=self.render_mode == "human"), self.robot)
         self._origin_m = np.array([*TRAY_CENTRE_XY_M, self.scene.floor_z_m])
         self._rng: np.random.Generator | None = None
         self._targets_rad = self.scene.home_rad.copy()
@@ -100,11 +105,11 @@ class ArmGraspEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         elif self._rng is None:
             self._rng = np.random.default_rng()
-        self.scene.reset(self._rng)
+        self.task.reset(self.scene, self._rng)
         self.agents = list(self.possible_agents)
         self._targets_rad = self.scene.home_rad.copy()
         self._cycle = 0
-        self._potential = self._shaping_potential()
+        self._potential = self.task.potential(self.scene)
         info = {"is_success": False, "lift_height": 0.0, "grasp_attempted": False, "cycle": 0}
         return self._observations(), {a: dict(info) for a in self.agents}
 
@@ -119,14 +124,15 @@ class ArmGraspEnv(ParallelEnv):
         self._cycle += 1
         # Shaping is paid for the approach, measured before the grasp: the grasp's own lift moves
         # the gripper away from an object it failed to hold, and must not read as retreating.
-        reward = -self.config.time_penalty + self._shaping_reward()
+        previous, self._potential = self._potential, self.task.potential(self.scene)
+        reward = self.task.step_reward(previous, self._potential)
         lift, grasped = 0.0, False
-        if should_trigger(self.scene):
+        if self.task.should_trigger(self.scene):
             grasped = True
             lift = float(attempt_grasp(self.scene, self._couple_wrist).lift_heights_m.max())
-            reward += min(max(lift, 0.0) / self.config.success_height_m, 1.0)
+            reward += self.task.lift_reward(lift)
         truncated = not grasped and self._cycle >= self.config.max_cycles
-        info = {"is_success": lift >= self.config.success_height_m, "lift_height": lift,
+        info = {"is_success": self.task.is_success(lift), "lift_height": lift,
                 "grasp_attempted": grasped, "cycle": self._cycle}
         observations = self._observations()
         agents = self.agents
@@ -150,25 +156,8 @@ class ArmGraspEnv(ParallelEnv):
         targets = self._targets_rad.copy()
         targets[self._joints] += increments_rad
         if self._couple_wrist:
-            targets = wrist_down(targets)
+            targets = self.robot.wrist_down(targets)
         self._targets_rad = np.clip(targets, limits.lower_rad, limits.upper_rad)
-
-    def _shaping_potential(self) -> float:
-        """-scale * (horizontal + VERTICAL_WEIGHT * vertical distance) to the nearest object.
-
-        Horizontal alignment is weighted four times vertical approach: with plain 3D distance,
-        diving is the quickest way to raise the potential, and a learner dives onto the floor
-        (ending the episode) before it has aligned over the object.
-        """
-        if self.config.reward_mode != "shaped":
-            return 0.0
-        offsets = self.scene.object_positions() - self.scene.arm.grasp_point()
-        distance = np.linalg.norm(offsets[:, :2], axis=1) + VERTICAL_WEIGHT * np.abs(offsets[:, 2])
-        return -self.config.shaping_scale * float(distance.min())
-
-    def _shaping_reward(self) -> float:
-        previous, self._potential = self._potential, self._shaping_potential()
-        return self.config.gamma * self._potential - previous
 
     @property
     def joint_targets_rad(self) -> np.ndarray:
@@ -214,3 +203,10 @@ class ArmGraspEnv(ParallelEnv):
 
     def __setstate__(self, state: dict) -> None:
         self.__init__(**vars(state["config"]))
+
+
+def _grasp_task(config: ArmGraspConfig) -> GraspTask:
+    """The grasp task with the task fields of `config`."""
+    return GraspTask(num_objects=config.num_objects, reward_mode=config.reward_mode,
+                     success_height_m=config.success_height_m, time_penalty=config.time_penalty,
+                     shaping_scale=config.shaping_scale, shaping_gamma=config.shaping_gamma)

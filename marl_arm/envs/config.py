@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from marl_arm.robots import ROBOTS
 from marl_arm.sim.assets import OBJECT_SETS
 
 OBS_TYPES = ("pixels", "state")
@@ -21,8 +22,10 @@ class ArmGraspConfig:
     """Every constructor keyword of the arm-grasp environments.
 
     Attributes:
-        num_joints: agents, one per controlled joint (2..7), taken in the order J0, J1, J3, J6,
-            J2, J4, J5.
+        robot: the arm, a key of `marl_arm.robots.ROBOTS`: `"kuka"` (Kuka iiwa with gripper) or
+            `"panda"` (Franka Panda).
+        num_joints: agents, one per controlled joint (2..7), taken in the robot's agent order
+            (both arms: J0, J1, J3, J6, J2, J4, J5).
         actions_per_joint: odd number of discrete joint-position increments per agent.
         delta: largest increment of a joint's position target per step, radians.
         continuous: give each agent `Box(-1, 1, (1,))` (scaled by `delta`) instead of discrete.
@@ -38,12 +41,14 @@ class ArmGraspConfig:
         success_height_m: lift above the rest height that counts as a success, metres.
         time_penalty: reward subtracted every step.
         shaping_scale: reward per metre of approach to the object in `"shaped"` mode.
-        gamma: discount of the shaping term `gamma * phi(s') - phi(s)`. The default 1.0 makes it
+        shaping_gamma: discount of the shaping term `shaping_gamma * phi(s') - phi(s)` (the
+            learner's own discount is the training config's `gamma`). The default 1.0 makes it
             a pure progress reward; below 1, `phi < 0` adds `(1 - gamma) * |phi|` every step, a
             bonus for staying far from the object that bootstrapping at truncation turns into a
             reason never to grasp (measured: DQN learned to hover away).
     """
 
+    robot: str = "kuka"
     num_joints: int = 3
     actions_per_joint: int = 3
     delta: float = 0.03
@@ -59,9 +64,10 @@ class ArmGraspConfig:
     success_height_m: float = 0.1
     time_penalty: float = 0.01
     shaping_scale: float = 1.0
-    gamma: float = 1.0
+    shaping_gamma: float = 1.0
 
     def __post_init__(self):
+        _check_choice("robot", self.robot, tuple(ROBOTS))
         _check_int("num_joints", self.num_joints, 2, MAX_JOINTS)
         _check_int("actions_per_joint", self.actions_per_joint, 3, 21)
         if self.actions_per_joint % 2 == 0:
@@ -81,7 +87,7 @@ class ArmGraspConfig:
         _check_float("success_height_m", self.success_height_m, 0.01, 0.25)
         _check_float("time_penalty", self.time_penalty, 0.0, 1.0)
         _check_float("shaping_scale", self.shaping_scale, 0.0, 100.0)
-        _check_float("gamma", self.gamma, 0.0, 1.0)
+        _check_float("shaping_gamma", self.shaping_gamma, 0.0, 1.0)
 
     def replace(self, **changes) -> "ArmGraspConfig":
         """A copy with `changes` applied (validated again)."""

@@ -1,16 +1,13 @@
 """The split of the arm into agents, kept as data, and the maps between local and global actions.
 
-Agent `joint_k` controls arm joint `AGENT_JOINT_ORDER[k]`. A discrete choice `c` in
-`0 .. n-1` is the increment `-delta + c * 2 * delta / (n - 1)` of that joint's position target.
-The single-agent `Discrete(n**m)` action is the mixed-radix number whose digit `k` (least
-significant first) is the choice of `joint_k`.
+Agent `joint_k` controls arm joint `robot.agent_joint_order[k]` (a `marl_arm.robots.Robot`). A
+discrete choice `c` in `0 .. n-1` is the increment `-delta + c * 2 * delta / (n - 1)` of that
+joint's position target. The single-agent `Discrete(n**m)` action is the mixed-radix number
+whose digit `k` (least significant first) is the choice of `joint_k`.
 """
 from __future__ import annotations
 
 import numpy as np
-
-AGENT_JOINT_ORDER = (0, 1, 3, 6, 2, 4, 5)
-WRIST_PITCH_JOINT = 5
 
 
 def agent_names(num_joints: int) -> list[str]:
@@ -18,14 +15,14 @@ def agent_names(num_joints: int) -> list[str]:
     return [f"joint_{k}" for k in range(num_joints)]
 
 
-def controlled_joints(num_joints: int) -> tuple[int, ...]:
+def controlled_joints(robot, num_joints: int) -> tuple[int, ...]:
     """Arm joint index of each agent, in agent order."""
-    return AGENT_JOINT_ORDER[:num_joints]
+    return tuple(robot.agent_joint_order[:num_joints])
 
 
-def wrist_is_coupled(num_joints: int) -> bool:
-    """True when J5 is not an agent's joint, so it keeps the gripper pointing down."""
-    return WRIST_PITCH_JOINT not in controlled_joints(num_joints)
+def wrist_is_coupled(robot, num_joints: int) -> bool:
+    """True when the wrist pitch is not an agent's joint, so it keeps the gripper pointing down."""
+    return robot.wrist_pitch_joint not in controlled_joints(robot, num_joints)
 
 
 def choice_increments(actions_per_joint: int, delta: float) -> np.ndarray:

@@ -15,8 +15,8 @@ def register_envs() -> None:
         pettingzoo.register("parallel", PETTINGZOO_ID,
                             entry_point="marl_arm.envs.arm_grasp_v0:parallel_env")
         pettingzoo.register("aec", PETTINGZOO_ID, entry_point="marl_arm.envs.arm_grasp_v0:env")
-    for env_id, mode in GYMNASIUM_IDS.items():
+    for env_id, face in GYMNASIUM_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(env_id,
                                entry_point="marl_arm.envs.single_agent:ArmGraspSingleAgentEnv",
-                               kwargs={"action_mode": mode}, disable_env_checker=True)
+                               kwargs={"face": face}, disable_env_checker=True)

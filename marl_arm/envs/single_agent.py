@@ -1,6 +1,6 @@
 """The single-agent faces of the arm-grasp task: gymnasium envs over the same ParallelEnv.
 
-| `action_mode` | action space | meaning |
+| `face` | action space | meaning |
 |---|---|---|
 | `"single"` | `Discrete(n**m)` | the paper's single action space; digit k (mixed radix, least significant first) is joint_k's choice |
 | `"vector"` | `MultiDiscrete([n] * m)` | the paper's vectorized space, one choice per joint |
@@ -20,34 +20,38 @@ from marl_arm.envs.actions import EpisodeOverError, discrete_choice
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.joint_map import decode_single
 
-ACTION_MODES = ("single", "vector")
+FACES = ("single", "vector")
+JOINT_FACE = "joint"  # the PettingZoo ParallelEnv itself, one agent per joint
 
 
 class ArmGraspSingleAgentEnv(gymnasium.Env):
     """One agent for the whole arm.
 
     Args:
-        action_mode: `"single"` or `"vector"` (see the module table).
+        face: `"single"` or `"vector"` (see the module table).
         **kwargs: the arm-grasp keywords of `ArmGraspConfig`.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
-    def __init__(self, action_mode: str = "single", **kwargs):
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+    def __init__(self, face: str = "single", **kwargs):
+        if face == JOINT_FACE:
+            raise ValueError(f"face must be one of {FACES}; face={JOINT_FACE!r} is the "
+                             "PettingZoo ParallelEnv, arm_grasp_v0.parallel_env()")
+        if face not in FACES:
+            raise ValueError(f"face must be one of {FACES}, got {face!r}")
         self.parallel_env = ArmGraspEnv(**kwargs)
         config = self.parallel_env.config
-        if action_mode == "single" and config.continuous:
-            raise ValueError("continuous=True needs action_mode='vector': a single Discrete "
-                             "action cannot hold continuous increments")
-        self.action_mode = action_mode
+        if face == "single" and config.continuous:
+            raise ValueError("continuous=True needs face='vector': a single Discrete action "
+                             "cannot hold continuous increments")
+        self.face = face
         self.render_mode = config.render_mode
         self._agents = self.parallel_env.possible_agents
         n, m = config.actions_per_joint, config.num_joints
         if config.continuous:
             self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
-        elif action_mode == "single":
+        elif face == "single":
             self.action_space = spaces.Discrete(n ** m)
         else:
             self.action_space = spaces.MultiDiscrete([n] * m)
@@ -88,7 +92,7 @@ class ArmGraspSingleAgentEnv(gymnasium.Env):
             if value.shape != (m,):
                 raise ValueError(f"action must have shape ({m},), got {value.shape}")
             return [value[k:k + 1] for k in range(m)]
-        if self.action_mode == "single":
+        if self.face == "single":
             choice = discrete_choice("the arm", action, n ** m)
             return [int(c) for c in decode_single(choice, n, m)]
         choices = np.asarray(action)

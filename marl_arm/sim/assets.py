@@ -12,7 +12,6 @@ import os
 import pybullet_data
 
 DATA_DIR = pybullet_data.getDataPath()
-ARM_SDF = "kuka_iiwa/kuka_with_gripper2.sdf"
 TRAY_URDF = "tray/traybox.urdf"
 CUBE_URDF = "cube_small.urdf"
 OBJECT_SETS = ("train", "test", "cube")

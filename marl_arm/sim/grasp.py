@@ -1,11 +1,10 @@
 """The automatic grasp: straight down to the floor, close the fingers gently, lift straight up.
 
-Like KukaDiverseObjectEnv's height hack, the grasp starts by itself when the fingertips come within
-`TRIGGER_HEIGHT_M` of the tray floor. Its parameters came from an exploratory sweep over finger
-force, fingertip friction and grasp height (see `docs/decisions.md`; the resulting reliability is
-measured by `benchmarks/grasp_reliability.py`): squeezing hard makes the angled fingertips pop the
-object upwards, so the fingers close softly with high fingertip friction, pads resting on the
-floor, and the arm then lifts along a vertical line.
+Like KukaDiverseObjectEnv's height hack, the grasp is started by the task (`marl_arm.tasks`) when
+the fingertips come near the tray floor. The arm's own values (its position joints, finger force
+and grasp height, `marl_arm.robots`) came from an exploratory sweep (see `docs/decisions.md`; the
+resulting reliability is measured by `benchmarks/grasp_reliability.py`); the timing here is the
+same for every arm: descend, close softly, hold, then lift along a vertical line.
 """
 from __future__ import annotations
 
@@ -13,16 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-TRIGGER_HEIGHT_M = 0.05
-GRASP_POINT_ABOVE_FLOOR_M = 0.024
 DESCEND_SUBSTEPS = 36
 CLOSE_SUBSTEPS = 144
 HOLD_SUBSTEPS = 72
 LIFT_M = 0.25
 LIFT_SUBSTEPS = 200
 LIFT_WAYPOINTS = 5
-FINGER_GRASP_FORCE_N = 5.0
-LIFT_JOINTS = (0, 1, 3)
 
 
 @dataclass(frozen=True)
@@ -38,35 +33,31 @@ class GraspOutcome:
     substeps: int
 
 
-def should_trigger(scene) -> bool:
-    """True when the fingertips are within `TRIGGER_HEIGHT_M` of the tray floor."""
-    return scene.arm.fingertip_bottom_z() - scene.floor_z_m <= TRIGGER_HEIGHT_M
-
-
 def attempt_grasp(scene, couple_wrist: bool) -> GraspOutcome:
     """Run the whole grasp on `scene` (an `ArmScene`) and report how high the objects rose.
 
-    `couple_wrist` keeps J5 pointing the gripper down during the vertical moves (true whenever
-    J5 is not an agent's joint). Contacts are solved with the scene's precise setting.
+    `couple_wrist` keeps the wrist pitch pointing the gripper down during the vertical moves (true
+    whenever it is not an agent's joint). Contacts are solved with the scene's precise setting.
     """
     with scene.precise_contacts():
         return _grasp(scene, couple_wrist)
 
 
 def _grasp(scene, couple_wrist: bool) -> GraspOutcome:
-    arm, kin = scene.arm, scene.kinematics
+    arm, kin, robot = scene.arm, scene.kinematics, scene.robot
     start = arm.joint_angles()
     above = arm.grasp_point()
-    floor_target = np.array([above[0], above[1], scene.floor_z_m + GRASP_POINT_ABOVE_FLOOR_M])
-    down = kin.solve(floor_target, start, LIFT_JOINTS, couple_wrist)
+    floor_target = np.array([above[0], above[1],
+                             scene.floor_z_m + robot.grasp_point_above_floor_m])
+    down = kin.solve(floor_target, start, robot.position_joints, couple_wrist)
     _move(scene, [start, down], DESCEND_SUBSTEPS)
     for k in range(CLOSE_SUBSTEPS + HOLD_SUBSTEPS):
-        arm.command_fingers(max(0.0, 1.0 - k / CLOSE_SUBSTEPS), FINGER_GRASP_FORCE_N)
+        arm.command_fingers(max(0.0, 1.0 - k / CLOSE_SUBSTEPS), robot.finger_grasp_force_n)
         scene.step(1)
     path = [down]
     for k in range(1, LIFT_WAYPOINTS + 1):
         target = floor_target + np.array([0.0, 0.0, LIFT_M * k / LIFT_WAYPOINTS])
-        path.append(kin.solve(target, path[-1], LIFT_JOINTS, couple_wrist))
+        path.append(kin.solve(target, path[-1], robot.position_joints, couple_wrist))
     _move(scene, path, LIFT_SUBSTEPS)
     substeps = DESCEND_SUBSTEPS + CLOSE_SUBSTEPS + HOLD_SUBSTEPS + LIFT_SUBSTEPS
     return GraspOutcome(scene.lift_heights_m(), substeps)

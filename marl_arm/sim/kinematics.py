@@ -2,7 +2,8 @@
 
 `ArmKinematics` keeps a private, physics-free pybullet client holding only the arm. Forward
 kinematics teleports that copy and reads `getLinkState`; inverse kinematics of the reduced chain
-(the controlled joints, the others held by `wrist_down`) is Gauss-Newton on finite differences.
+(the controlled joints, the wrist pitch held by the robot's `wrist_down`) is Gauss-Newton on
+finite differences.
 """
 from __future__ import annotations
 
@@ -11,26 +12,17 @@ import pybullet
 import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
-from marl_arm.sim.arm import KukaArm
-
-
-def wrist_down(arm_rad: np.ndarray) -> np.ndarray:
-    """Return a copy of `arm_rad` (shape (7,)) with J5 set so that the gripper points straight down.
-
-    With J2 = J4 = 0 the arm is planar and J5 = pi - J1 + J3 keeps the gripper vertical.
-    """
-    out = np.array(arm_rad, dtype=np.float64)
-    out[5] = np.pi - out[1] + out[3]
-    return out
+from marl_arm.sim.arm import ArmBody
 
 
 class ArmKinematics:
-    """Forward and inverse kinematics of the grasp point on a private copy of the arm."""
+    """Forward and inverse kinematics of the grasp point on a private copy of `robot`'s arm."""
 
-    def __init__(self):
+    def __init__(self, robot):
         self._p = BulletClient(connection_mode=pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
-        self._arm = KukaArm(self._p)
+        self._arm = ArmBody(self._p, robot)
+        self._robot = robot
 
     def grasp_point(self, arm_rad: np.ndarray) -> np.ndarray:
         """Grasp point (shape (3,), metres) of the arm at joint angles `arm_rad` (shape (7,))."""
@@ -42,15 +34,17 @@ class ArmKinematics:
               couple_wrist: bool = True, iters: int = 30, tol_m: float = 1e-4) -> np.ndarray:
         """Angles (shape (7,)) that put the grasp point at `target_m`, moving only `joints`.
 
-        Starts from `start_rad`; when `couple_wrist`, J5 follows `wrist_down` at every iterate.
-        The result is clipped to the joint limits; check the residual with `grasp_point`.
+        Starts from `start_rad`; when `couple_wrist`, the wrist pitch follows `wrist_down` at
+        every iterate. The result is clipped to the joint limits; check the residual with
+        `grasp_point`.
         """
+        wrist = self._robot.wrist_down if couple_wrist else np.asarray
         q = np.array(start_rad, dtype=np.float64)
         lower, upper = self._arm.limits.lower_rad, self._arm.limits.upper_rad
         joints = list(joints)
         eps = 1e-4
         for _ in range(iters):
-            q = wrist_down(q) if couple_wrist else q
+            q = wrist(q)
             here = self.grasp_point(q)
             error = np.asarray(target_m) - here
             if np.linalg.norm(error) < tol_m:
@@ -59,11 +53,10 @@ class ArmKinematics:
             for col, j in enumerate(joints):
                 dq = q.copy()
                 dq[j] += eps
-                dq = wrist_down(dq) if couple_wrist else dq
-                jac[:, col] = (self.grasp_point(dq) - here) / eps
+                jac[:, col] = (self.grasp_point(wrist(dq)) - here) / eps
             step = np.linalg.lstsq(jac, error, rcond=None)[0]
             q[joints] = np.clip(q[joints] + np.clip(step, -0.3, 0.3), lower[joints], upper[joints])
-        return wrist_down(q) if couple_wrist else q
+        return wrist(q)
 
     def close(self) -> None:
         """Disconnect the private client."""

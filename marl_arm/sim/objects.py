@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-import numpy as np
-
 PARK_Z_M = -20.0
 INVISIBLE_RGBA = (0.0, 0.0, 0.0, 0.0)
 
@@ -92,18 +90,3 @@ class ObjectCache:
         self._p.resetBasePositionAndOrientation(body, (0.0, 0.0, PARK_Z_M - body), (0, 0, 0, 1))
         self._p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0))
 
-
-def sample_tray_positions(rng: np.random.Generator, count: int, half_extent_m: np.ndarray,
-                          centre_m: np.ndarray, min_gap_m: float) -> np.ndarray:
-    """`count` xy positions (shape (count, 2), metres) uniform in a rectangle, `min_gap_m` apart.
-
-    Rejection sampling; falls back to accepting overlap after 100 tries per object.
-    """
-    positions: list[np.ndarray] = []
-    for _ in range(count):
-        for _ in range(100):
-            xy = centre_m + rng.uniform(-half_extent_m, half_extent_m)
-            if all(np.linalg.norm(xy - other) >= min_gap_m for other in positions):
-                break
-        positions.append(xy)
-    return np.array(positions).reshape(count, 2)

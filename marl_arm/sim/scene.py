@@ -1,6 +1,8 @@
-"""The scene: one pybullet client holding the arm, the tray, the objects and the camera.
+"""The scene: one pybullet client holding an arm, the tray, the objects and the camera.
 
-Built once per instance; an episode reset only moves bodies (no `resetSimulation`; a URDF is
+The arm is a robot description passed in (`marl_arm.robots`); where the objects go is the task's
+choice (`marl_arm.tasks`): the scene loads and places what it is told. Built once per instance;
+an episode reset only moves bodies (no `resetSimulation`; a URDF is
 loaded only when its object is not in the cache, and the client is rebuilt after
 `REBUILD_AFTER_LOADS` loads to bound pybullet's memory). Units: metres, radians, seconds.
 Picklable: a pickle carries the constructor arguments, and unpickling builds a fresh scene (the
@@ -17,17 +19,15 @@ import pybullet
 import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
-from marl_arm.sim.arm import KukaArm
+from marl_arm.sim.arm import ArmBody
 from marl_arm.sim.assets import CUBE_RGBA, TRAY_URDF, object_urdfs
 from marl_arm.sim.camera import Camera
-from marl_arm.sim.kinematics import ArmKinematics, wrist_down
-from marl_arm.sim.objects import ObjectCache, sample_tray_positions
+from marl_arm.sim.kinematics import ArmKinematics
+from marl_arm.sim.objects import ObjectCache
 
 TIMESTEP_S = 1.0 / 240.0
 TRAY_POSITION_M = (0.64, 0.075, -0.19)
 TRAY_CENTRE_XY_M = np.array([0.62, 0.075])
-PLACEMENT_HALF_EXTENT_M = np.array([0.12, 0.14])
-OBJECT_GAP_M = 0.08
 SETTLE_SUBSTEPS = 24
 OBJECT_CACHE_SIZE = 16
 # pybullet keeps ~70 kB of every removed body; a fresh client after this many object loads
@@ -38,9 +38,8 @@ DROP_CLEARANCE_M = 0.002
 MOTION_SOLVER_ITERATIONS = 20
 CONTACT_SOLVER_ITERATIONS = 50
 # The home pose puts the grasp point this high above the tray centre, gripper down; it is solved
-# with the reduced-chain IK from a bent-elbow guess at construction.
+# with the reduced-chain IK from the robot's guess at construction.
 HOME_HEIGHT_M = 0.20
-HOME_GUESS_RAD = wrist_down(np.array([0.0, 0.55, 0.0, -1.25, 0.0, 0.0, 0.0]))
 
 
 @dataclass(frozen=True)
@@ -61,19 +60,26 @@ class SceneSpec:
 
 
 class ArmScene:
-    """The physics and the camera of one environment instance."""
+    """The physics and the camera of one environment instance.
 
-    def __init__(self, spec: SceneSpec):
+    Args:
+        spec: what the scene holds besides the arm.
+        robot: the arm, a `marl_arm.robots.Robot`.
+    """
+
+    def __init__(self, spec: SceneSpec, robot):
         self.spec = spec
+        self.robot = robot
         if spec.gui and not os.environ.get("DISPLAY"):
             raise RuntimeError("render_mode='human' opens a pybullet window and needs a display "
                                "(DISPLAY is not set); use render_mode='rgb_array' instead")
         self._urdfs = object_urdfs(spec.object_set)
-        self.kinematics = ArmKinematics()
+        self.kinematics = ArmKinematics(robot)
         self._p = None
         self._build_world()
         home_target = np.array([*TRAY_CENTRE_XY_M, self.floor_z_m + HOME_HEIGHT_M])
-        self.home_rad = self.kinematics.solve(home_target, HOME_GUESS_RAD, (0, 1, 3))
+        self.home_rad = self.kinematics.solve(home_target, robot.home_guess_rad(),
+                                              robot.position_joints)
         self.objects: list[int] = []
         self.object_rest_z_m = np.zeros(spec.num_objects)
 
@@ -88,7 +94,7 @@ class ArmScene:
         self._p.setGravity(0, 0, -9.81)
         self._p.setTimeStep(TIMESTEP_S)
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
-        self.arm = KukaArm(self._p)
+        self.arm = ArmBody(self._p, self.robot)
         self.camera = Camera(self._p, self.spec.image_size)
         self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects),
                                   CUBE_RGBA if self.spec.object_set == "cube" else None)
@@ -104,19 +110,25 @@ class ArmScene:
             raise RuntimeError("the ray down the tray's centre did not hit the tray")
         return float(hit[3][2])
 
-    def reset(self, rng: np.random.Generator) -> None:
-        """Start an episode: arm at `home_rad`, fresh objects at random poses in the tray."""
-        picks = rng.choice(len(self._urdfs), size=self.spec.num_objects)
+    @property
+    def num_object_urdfs(self) -> int:
+        """How many URDFs the object set holds (what `reset`'s indices index)."""
+        return len(self._urdfs)
+
+    def reset(self, urdf_indices) -> None:
+        """Start an episode: arm at `home_rad`, the objects `urdf_indices` (one per object, into
+        the sorted object set) loaded but not yet placed: `place_objects` next."""
         if self._cache.loads >= REBUILD_AFTER_LOADS:
             self._build_world()
-        self.objects = self._cache.load([self._urdfs[i] for i in picks])
+        self.objects = self._cache.load([self._urdfs[i] for i in urdf_indices])
         self._restore_snapshot()
         self._cache.activate(self.objects)
         self.arm.reset(self.home_rad)
-        xy = sample_tray_positions(rng, self.spec.num_objects, PLACEMENT_HALF_EXTENT_M,
-                                   TRAY_CENTRE_XY_M, OBJECT_GAP_M)
-        yaw = rng.uniform(0.0, 2.0 * np.pi, size=self.spec.num_objects)
-        for body, (x, y), angle in zip(self.objects, xy, yaw):
+
+    def place_objects(self, xy_m: np.ndarray, yaw_rad: np.ndarray) -> None:
+        """Drop each object upright on the tray floor at `xy_m` (shape (num_objects, 2), metres)
+        turned by `yaw_rad` (shape (num_objects,)), and let them settle."""
+        for body, (x, y), angle in zip(self.objects, xy_m, yaw_rad):
             self._drop_on_floor(body, x, y, angle)
         self.step(SETTLE_SUBSTEPS)
         self.object_rest_z_m = self.object_positions()[:, 2].copy()
@@ -190,7 +202,7 @@ class ArmScene:
             self._p = None
 
     def __getstate__(self) -> dict:
-        return {"spec": self.spec}
+        return {"spec": self.spec, "robot": self.robot}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state["spec"])
+        self.__init__(state["spec"], state["robot"])
