@@ -68,16 +68,16 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 def write_json_atomic(path: str | os.PathLike, data) -> Path:
     """Write `data` as indented JSON to `path`, atomically; NaN and infinities become `null`
     (JSON has no such numbers, and strict readers refuse Python's `NaN`)."""
-    text = json.dumps(_finite_or_none(data), indent=2, sort_keys=True, allow_nan=False)
+    text = json.dumps(json_safe(data), indent=2, sort_keys=True, allow_nan=False)
     return write_text_atomic(path, text + "\n")
 
 
-def _finite_or_none(data):
+def json_safe(data):
     """`data` with every non-finite float (in dicts, lists and tuples) replaced by None."""
     if isinstance(data, float):
         return data if math.isfinite(data) else None
     if isinstance(data, dict):
-        return {key: _finite_or_none(value) for key, value in data.items()}
+        return {key: json_safe(value) for key, value in data.items()}
     if isinstance(data, (list, tuple)):
-        return [_finite_or_none(value) for value in data]
+        return [json_safe(value) for value in data]
     return data

@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 
@@ -63,13 +64,17 @@ class EpisodeStats:
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
-    """95% Wilson score interval of a rate of `successes` out of `trials` (NaNs for none)."""
+    """Wilson score interval of a rate of `successes` out of `trials` (scipy's `binomtest`).
+
+    `z` is the normal quantile of the interval (1.96: 95%). No trials give (NaN, NaN): a rate
+    of nothing has no interval, and a table prints it as missing.
+    """
     if trials < 1:
         return float("nan"), float("nan")
-    p = successes / trials
-    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
-    half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
-    return max(0.0, float(centre - half)), min(1.0, float(centre + half))
+    confidence = float(2 * stats.norm.cdf(z) - 1)
+    interval = stats.binomtest(int(successes), int(trials)).proportion_ci(
+        confidence_level=confidence, method="wilson")
+    return float(interval.low), float(interval.high)
 
 
 def evaluate_policy(policy, env: ArmGraspEnv, seeds) -> EpisodeStats:

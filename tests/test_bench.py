@@ -13,9 +13,19 @@ import pytest
 from conftest import kill_cli_when
 from marl_arm.bench import STUDIES, BenchOptions, plan_jobs, run_study
 from marl_arm.bench.records import read_runs, to_marl_eval
-from marl_arm.bench.stats import iqm, mean_band, stratified_bootstrap_ci
-from marl_arm.bench.tables import build_table, table_csv
+from marl_arm.bench.stats import (
+    iqm,
+    iqm_interval,
+    mean_band,
+    performance_profile,
+    probability_of_improvement,
+)
+from marl_arm.bench.studies import get_study
+from marl_arm.bench.study import BASELINE_BLIND_FIELDS, Budget, RunSpec, Study
+from marl_arm.bench.tables import ROW, build_table, table_csv
 from marl_arm.cli import main as cli_main
+from marl_arm.envs.config import ArmGraspConfig
+from marl_arm.evaluation import wilson_interval
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Columns that time something: they differ between any two runs, and are not compared.
@@ -57,7 +67,12 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     trained = [j for j in jobs if j["kind"] == "train"]
     assert sum(r["kind"] == "final" for r in rows) == len(trained)
     assert sum(r["kind"] == "baseline" for r in rows) == len(jobs) - len(trained)
-    assert all(0.0 <= r["success_rate"] <= 1.0 for r in rows)
+    for row in rows:  # each rate is its episodes' mean, over the budget's episodes
+        assert row["success_rate"] == pytest.approx(np.mean(row["episode_successes"]))
+        assert row["episodes"] == len(row["episode_successes"]) == len(row["episode_steps"])
+    budget = STUDIES[study].budget("smoke")
+    assert {r["episodes"] for r in rows if r["kind"] == "final"} == {budget.final_episodes}
+    assert {r["episodes"] for r in rows if r["kind"] == "baseline"} == {budget.baseline_episodes}
     cells = list(csv.reader(open(study_dir / "table.csv")))
     labels = {j["label"] for j in jobs}
     assert {row[0] for row in cells[1:]} == labels
@@ -131,19 +146,84 @@ def test_bad_bench_options_are_refused_before_any_work(tmp_path, capsys, argv, m
 
 def test_iqm_cuts_the_lowest_and_highest_quarter():
     assert iqm([0, 1, 2, 3, 100, 4, 5, 6]) == pytest.approx(np.mean([2, 3, 4, 5]))
-    assert iqm([0.5]) == 0.5 and np.isnan(iqm([]))
+    assert iqm([0.5, np.nan]) == 0.5 and np.isnan(iqm([]))
 
 
-def test_the_bootstrap_interval_brackets_the_iqm_and_shrinks_with_seeds():
-    rng = np.random.default_rng(0)
-    few, many = rng.uniform(0.4, 0.8, 5), rng.uniform(0.4, 0.8, 50)
-    low, high = stratified_bootstrap_ci([few])
-    assert low <= iqm(few) <= high
-    low_many, high_many = stratified_bootstrap_ci([many])
-    assert high_many - low_many < high - low
-    assert stratified_bootstrap_ci([[0.3]]) == (0.3, 0.3)
-    mean, band_low, band_high = mean_band(np.array([[0.0, 1.0], [1.0, 1.0]]))
-    assert mean.tolist() == [0.5, 1.0] and band_low[1] == band_high[1] == 1.0
+def test_the_iqm_interval_is_rliables_seeded_bootstrap_and_leaves_numpys_rng_alone():
+    scores = [0.59, 0.6, 0.7, 0.5, 0.65]
+    np.random.seed(123)
+    before = np.random.get_state()[1].copy()
+    assert iqm_interval(scores) == pytest.approx((0.61333, 0.53, 0.66667), abs=1e-4)
+    assert np.array_equal(np.random.get_state()[1], before)
+    assert iqm_interval(scores) == iqm_interval(scores)  # seeded: the same in any process
+    assert iqm_interval([0.3]) == (0.3, 0.3, 0.3)
+    assert all(np.isnan(iqm_interval([np.nan])))
+
+
+def test_probability_of_improvement_counts_the_pairs_won():
+    # x beats y in 2 + 3 + 4 + 4 of the 16 pairs
+    p, low, high = probability_of_improvement([0.5, 0.6, 0.7, 0.8], [0.55, 0.65, 0.1, 0.2])
+    assert p == pytest.approx(13 / 16) and low < p <= high
+    assert probability_of_improvement([1, 2, 3], [0, 0, 0]) == (1.0, 1.0, 1.0)
+    assert probability_of_improvement([0.4, 0.4], [0.4, 0.4])[0] == 0.5
+    with pytest.raises(ValueError, match="finite scores on both sides"):
+        probability_of_improvement([np.nan], [0.5])
+
+
+def test_performance_profile_is_the_share_of_runs_above_each_threshold():
+    profiles = performance_profile({"a": [0.1, 0.5, 0.9], "b": [0.2, 0.2]}, [0.0, 0.3, 0.6])
+    assert profiles["a"][0] == pytest.approx([1, 2 / 3, 1 / 3])
+    assert profiles["b"][0].tolist() == [1, 0, 0]
+
+
+def test_the_learning_curve_band_is_a_bootstrap_of_the_mean():
+    mean, low, high = mean_band(np.array([[0.0, 1.0], [1.0, 1.0]]))
+    assert mean.tolist() == [0.5, 1.0] and low.tolist() == [0, 1] and high.tolist() == [1, 1]
+
+
+@pytest.mark.parametrize("successes,trials,expected", [
+    (0, 4, (0.0, 0.4899)), (4, 4, (0.5101, 1.0)), (3, 10, (0.1078, 0.6032)),
+    (50, 100, (0.4038, 0.5962))])
+def test_the_wilson_interval_has_its_known_values(successes, trials, expected):
+    assert wilson_interval(successes, trials) == pytest.approx(expected, abs=1e-4)
+
+
+def test_the_wilson_interval_of_no_trials_is_missing():
+    assert all(np.isnan(wilson_interval(0, 0)))
+
+
+@pytest.mark.parametrize("study", sorted(STUDIES))
+@pytest.mark.parametrize("profile", ["smoke", "quick", "paper"])
+def test_baselines_run_on_the_env_config_of_the_learned_rows(study, profile, tmp_path):
+    from marl_arm.trainers import TrainConfig
+
+    jobs = plan_jobs(study, profile, 1, str(tmp_path))
+    baseline_envs = [ArmGraspConfig(**j["env"]) for j in jobs if j["kind"] == "baseline"]
+    for job in (j for j in jobs if j["kind"] == "train"):
+        trained = TrainConfig(**job["train"]).env_config()
+        blind = {name: getattr(ArmGraspConfig(), name) for name in BASELINE_BLIND_FIELDS}
+        assert trained.replace(**blind) in baseline_envs, job["label"]
+
+
+def test_a_study_whose_rows_differ_on_an_undeclared_env_field_is_refused():
+    rows = [RunSpec(f"delta {d}", {}, dict(algo="dqn", delta=d)) for d in (0.02, 0.03)]
+    budget = Budget(seeds=1, final_episodes=1, baseline_episodes=1, train={})
+    study = Study("s", "t", {"smoke": budget}, lambda profile: rows, (ROW,))
+    with pytest.raises(ValueError, match=r"rows differ on env fields \['delta'\]"):
+        study.baseline_envs("smoke")
+    declared = Study("s", "t", {"smoke": budget}, lambda profile: rows, (ROW,),
+                     baseline_columns={"delta": "delta"})
+    assert [columns for columns, _ in declared.baseline_envs("smoke")] == [{"delta": 0.02},
+                                                                           {"delta": 0.03}]
+
+
+def test_json_files_hold_null_where_a_number_is_missing(tmp_path):
+    from marl_arm.atomic import write_json_atomic
+
+    path = write_json_atomic(tmp_path / "summary.json",
+                             {"steps": float("nan"), "rates": [float("inf"), 0.5]})
+    assert json.loads(path.read_text(), parse_constant=pytest.fail) == {
+        "steps": None, "rates": [None, 0.5]}
 
 
 def test_runs_convert_to_the_marl_eval_layout():
@@ -165,4 +245,4 @@ def test_a_committed_table_is_recomputed_from_its_runs(study):
     study_dir = os.path.join(REPO, "results", study)
     with open(os.path.join(study_dir, "table.csv")) as stream:
         committed = stream.read()
-    assert table_csv(build_table(study, read_runs(study_dir))) == committed
+    assert table_csv(build_table(get_study(study), read_runs(study_dir))) == committed

@@ -1,6 +1,7 @@
 """The study plots: learning curves (mean over seeds with a 95% bootstrap band) and the table chart.
 
-Every figure is drawn from `runs.jsonl` rows (through `tables.group_rows`) and written atomically.
+Every figure is drawn from `runs.jsonl` rows (through `tables.group_rows`) and written atomically;
+each has the signature `draw(groups, table, title, path) -> path` that a study's `plots` name.
 """
 from __future__ import annotations
 
@@ -42,7 +43,7 @@ def _aligned_curves(group: RowGroup) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return frames, wall, success
 
 
-def learning_curves(groups: list[RowGroup], title: str, path: str) -> str:
+def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
     """Success rate against frames and against wall clock, one line per learned row."""
     plt = _pyplot()
     figure, (by_frames, by_time) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
@@ -73,7 +74,7 @@ def learning_curves(groups: list[RowGroup], title: str, path: str) -> str:
     return result
 
 
-def table_chart(table: Table, title: str, path: str) -> str:
+def table_chart(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
     """Success rate of every table row with its 95% interval; baselines in grey."""
     plt = _pyplot()
     labels = [s[0] for s in table.success]

@@ -7,14 +7,15 @@ Row kinds:
 
 Every row carries `study`, `label` (the table row), `seed`, `columns` (what the row is) and the
 evaluation's `frames`, `wall_s`, `success_rate`, `mean_success_steps`, `episodes`,
-`first_seed` and per-episode `episode_successes` / `episode_steps`.
+`first_seed` and per-episode `episode_successes` / `episode_steps`; a missing number (steps
+per success when nothing succeeded) is `null` (files written before this rule hold `NaN`).
 """
 from __future__ import annotations
 
 import json
 import os
 
-from marl_arm.atomic import write_text_atomic
+from marl_arm.atomic import json_safe, write_text_atomic
 from marl_arm.bench.jobs import is_finished, read_result
 
 RUNS_NAME = "runs.jsonl"
@@ -43,7 +44,8 @@ def write_runs(study_dir: str, jobs: list[dict], name: str = RUNS_NAME) -> str:
     """Rewrite `study_dir/<name>` from the finished `jobs` (atomically); returns its path."""
     lines = []
     for job in filter(is_finished, jobs):
-        lines += [json.dumps(row, sort_keys=True) for row in job_rows(job, read_result(job))]
+        lines += [json.dumps(json_safe(row), sort_keys=True, allow_nan=False)
+                  for row in job_rows(job, read_result(job))]
     path = os.path.join(study_dir, name)
     write_text_atomic(path, "".join(line + "\n" for line in lines))
     return path

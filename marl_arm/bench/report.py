@@ -9,7 +9,6 @@ import json
 import os
 
 from marl_arm.atomic import write_json_atomic, write_text_atomic
-from marl_arm.bench.plots import learning_curves, table_chart
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
@@ -68,7 +67,8 @@ def regenerate(study_dir: str) -> dict:
     with open(meta_path) as stream:
         meta = json.load(stream)
     rows = read_runs(study_dir)
-    table = build_table(meta["study"], rows)
+    study = get_study(meta["study"])
+    table = build_table(study, rows)
     header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
               f"{meta['seeds']}, {meta['budget']['train'].get('frames')} frames per run), "
               f"commit `{meta['git_commit']}`, {meta['utc']}, {meta['machine']['cpu']} "
@@ -78,7 +78,7 @@ def regenerate(study_dir: str) -> dict:
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
-    plots = os.path.join(study_dir, "plots")
-    learning_curves(group_rows(rows), meta["title"], os.path.join(plots, "learning_curves.png"))
-    table_chart(table, meta["title"], os.path.join(plots, "success.png"))
+    groups = group_rows(rows)
+    for name, draw in study.plots:
+        draw(groups, table, meta["title"], os.path.join(study_dir, "plots", name))
     return {"table": table, "meta": meta}

@@ -56,7 +56,8 @@ class BenchOptions:
 
 
 def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> list[dict]:
-    """Every job of a study under a profile: each row once per seed, then the baselines."""
+    """Every job of a study under a profile: each row once per seed, then the baselines, on
+    the env config of the learned rows (`Study.baseline_envs`)."""
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
@@ -76,7 +77,7 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> lis
             name = "baseline-" + _slug(controller + "".join(f"-{k}{v}" for k, v in columns.items()))
             jobs.append({"kind": "baseline", "study": study_name, "label": controller,
                          "seed": 0, "columns": columns, "paper": {}, "controller": controller,
-                         "env": {"max_cycles": budget.train.get("max_cycles", 50), **env},
+                         "env": env,
                          "episodes": budget.baseline_episodes, "first_seed": EVAL_SEED,
                          "run_dir": os.path.join(runs_dir, name)})
     return jobs

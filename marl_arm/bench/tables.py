@@ -1,4 +1,5 @@
-"""The study tables, computed from `runs.jsonl` rows and nothing else.
+"""The study tables, computed from `runs.jsonl` rows and nothing else, and the column builders
+that study declarations (`marl_arm/bench/studies/`) pick their columns from.
 
 Learned rows aggregate their seeds: the success rate's interquartile mean with a stratified
 bootstrap 95% interval (`bench.stats`), and per-seed figures (steps, times, frames to converge)
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from marl_arm.bench.stats import iqm, stratified_bootstrap_ci
+from marl_arm.bench.stats import iqm, iqm_interval
 from marl_arm.evaluation import wilson_interval
 
 CONVERGED_SUCCESS = 0.8
@@ -51,9 +52,7 @@ class RowGroup:
             successes = [s for r in self.finals for s in r["episode_successes"]]
             low, high = wilson_interval(sum(successes), len(successes))
             return float(np.mean(successes)), low, high
-        rates = self.values("success_rate")
-        low, high = stratified_bootstrap_ci([rates])
-        return iqm(rates), low, high
+        return iqm_interval(self.values("success_rate"))
 
     def converged(self, field: str) -> list[float]:
         """Per seed, `field` (frames or wall_s) at the first evaluation >= CONVERGED_SUCCESS."""
@@ -80,7 +79,7 @@ def group_rows(rows: list[dict]) -> list[RowGroup]:
     return ordered
 
 
-# -- cell formatting ------------------------------------------------------------------------
+# -- column builders: each returns `cell(RowGroup) -> str` -----------------------------------
 def _num(value, digits: int = 1) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
@@ -98,7 +97,9 @@ def _seeds(group: RowGroup) -> str:
     return str(len(group.finals))
 
 
-def _converge(field: str, scale: float = 1.0, digits: int = 0):
+def converge(field: str, scale: float = 1.0, digits: int = 0):
+    """Median over the seeds that reached `CONVERGED_SUCCESS` of `field` (frames or wall_s)
+    at that point, divided by `scale`, with how many seeds reached it."""
     def cell(group: RowGroup) -> str:
         if group.kind == "baseline":
             return "–"
@@ -110,7 +111,9 @@ def _converge(field: str, scale: float = 1.0, digits: int = 0):
     return cell
 
 
-def _learned(name: str, scale: float = 1.0, digits: int = 1, how=iqm):
+def learned(name: str, scale: float = 1.0, digits: int = 1, how=iqm):
+    """`how` (IQM by default) over seeds of the final rows' `name`, divided by `scale`; only
+    steps and time per task are shown for baselines."""
     def cell(group: RowGroup) -> str:
         if group.kind == "baseline" and name not in ("mean_success_steps",
                                                      "seconds_per_task"):
@@ -127,88 +130,45 @@ def _frames_per_second(group: RowGroup) -> str:
     return _num(float(np.mean(group.values("frames") / group.values("wall_s"))), 1)
 
 
-def _column(name: str):
+def column(name: str):
+    """The row's declared column `name` (from its `RunSpec.columns`)."""
     return lambda group: str(group.columns.get(name, "–"))
 
 
-def _paper(name: str):
+def paper(name: str):
+    """The paper's figure `name` for the row (from its `RunSpec.paper`)."""
     return lambda group: str(group.paper.get(name, "–"))
 
 
-def _median(values) -> float:
+def median(values) -> float:
+    """Median of the finite `values`; NaN when there is none."""
     values = np.asarray(values, dtype=float)
     values = values[~np.isnan(values)]
     return float(np.median(values)) if values.size else math.nan
 
 
-_STEPS = ("steps per success", _learned("mean_success_steps"))
-_SUCCESS = ("success (IQM, 95% CI)", _success)
-_TRAIN_MIN = ("training (min)", _learned("wall_s", 60, 1, np.mean))
-_FRAMES_TO = (f"frames to {CONVERGED_SUCCESS:.0%} (seeds)", _converge("frames"))
-
-COLUMNS = {
-    "depth": [("row", lambda g: g.label), ("layers", _column("layers")),
-              ("parameters (M)", _learned("parameters", 1e6, 2)),
-              ("memory (MB)", _learned("megabytes", 1, 1)), _SUCCESS, _STEPS,
-              ("policy ms/step", _learned("policy_ms_per_step", 1, 1, _median)),
-              ("s per task", _learned("seconds_per_task", 1, 2)),
-              ("training frames/s", _frames_per_second), ("seeds", _seeds),
-              ("paper memory", _paper("memory")), ("paper steps", _paper("steps")),
-              ("paper policy s/step", _paper("policy_s")), ("paper s/task", _paper("task_s"))],
-    "action-space": [("row", lambda g: g.label), ("scheme", _column("scheme")),
-                     ("action space", _column("action_space")), _SUCCESS, _STEPS, _TRAIN_MIN,
-                     _FRAMES_TO, ("seeds", _seeds), ("paper steps", _paper("steps")),
-                     ("paper training (h)", _paper("training_h"))],
-    "replay": [("row", lambda g: g.label), ("replay", _column("replay")),
-               ("collector processes", _column("collectors")),
-               ("sampling threads", _column("sampling_threads")), _SUCCESS, _TRAIN_MIN,
-               (f"minutes to {CONVERGED_SUCCESS:.0%} (seeds)", _converge("wall_s", 60, 1)),
-               _FRAMES_TO, ("seeds", _seeds), ("paper converging (h)", _paper("converging_h")),
-               ("paper threads", _paper("threads"))],
-    "joints": [("row", lambda g: g.label), ("joints", _column("joints")),
-               ("scheme", _column("scheme")), ("action space", _column("action_space")),
-               ("parameters (M)", _learned("parameters", 1e6, 3)),
-               ("memory (MB)", _learned("megabytes", 1, 2)), _SUCCESS, _STEPS, _FRAMES_TO,
-               _TRAIN_MIN, ("seeds", _seeds)],
-    "sweep": [("row", lambda g: g.label), ("algo", _column("algo")), ("scheme", _column("scheme")),
-              ("lr", _column("lr")), _SUCCESS, _STEPS, _FRAMES_TO, _TRAIN_MIN, ("seeds", _seeds)],
-    "pixels": [("row", lambda g: g.label), ("scheme", _column("scheme")),
-               ("model", _column("model")), ("parameters (M)", _learned("parameters", 1e6, 3)),
-               _SUCCESS, _STEPS, ("policy ms/step", _learned("policy_ms_per_step", 1, 2, _median)),
-               _TRAIN_MIN, ("training frames/s", _frames_per_second), _FRAMES_TO,
-               ("seeds", _seeds)],
-}
+ROW = ("row", lambda group: group.label)
+SUCCESS = ("success (IQM, 95% CI)", _success)
+STEPS = ("steps per success", learned("mean_success_steps"))
+TRAIN_MIN = ("training (min)", learned("wall_s", 60, 1, np.mean))
+FRAMES_TO = (f"frames to {CONVERGED_SUCCESS:.0%} (seeds)", converge("frames"))
+FRAMES_PER_S = ("training frames/s", _frames_per_second)
+SEEDS = ("seeds", _seeds)
+COMMON_NOTE = (f"Success: learned rows give the interquartile mean over seeds of each run's "
+               f"final held-out evaluation with a stratified-bootstrap 95% interval (rliable); "
+               f"baseline rows the rate over episodes with a Wilson 95% interval (scipy). "
+               f"Converging: the first evaluation during training with success >= "
+               f"{CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
 
 
-def build_table(study: str, rows: list[dict]) -> Table:
-    """The table of `study` from its `runs.jsonl` rows."""
-    columns = COLUMNS[study]
+def build_table(study, rows: list[dict]) -> Table:
+    """The table of `study` (a `bench.study.Study`) from its `runs.jsonl` rows."""
     groups = group_rows(rows)
-    body = [[cell(group) for _, cell in columns] for group in groups]
+    body = [[cell(group) for _, cell in study.columns] for group in groups]
     success = [(_chart_label(group), *group.success(), group.kind == "baseline")
                for group in groups]
-    notes = [f"Success: learned rows give the interquartile mean over seeds of each run's final "
-             f"held-out evaluation with a stratified-bootstrap 95% interval; baseline rows the "
-             f"rate over episodes with a Wilson 95% interval. Converging: the first evaluation "
-             f"during training with success >= {CONVERGED_SUCCESS:.0%} (median over the seeds "
-             f"that reached it)."]
-    notes += [note(groups) for note in EXTRA_NOTES.get(study, ())]
-    return Table([name for name, _ in columns], body, success, notes)
-
-
-def _best_learning_rates(groups: list[RowGroup]) -> str:
-    """The sweep's verdict: each algorithm's learning rate with the highest success IQM."""
-    best: dict = {}
-    for group in groups:
-        if group.kind == "learned":
-            algo, rate = group.columns["algo"], group.success()[0]
-            if algo not in best or rate > best[algo][1]:
-                best[algo] = (group.columns["lr"], rate)
-    return "Best learning rate per algorithm (success IQM): " + ", ".join(
-        f"{algo} {lr} ({rate:.2f})" for algo, (lr, rate) in best.items()) + "."
-
-
-EXTRA_NOTES = {"sweep": (_best_learning_rates,)}  # study -> notes computed from its row groups
+    notes = [COMMON_NOTE] + [note(groups) for note in study.notes]
+    return Table([name for name, _ in study.columns], body, success, notes)
 
 
 def _chart_label(group: RowGroup) -> str:

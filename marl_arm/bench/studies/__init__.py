@@ -1,0 +1,36 @@
+"""The studies, one declaration each (`bench.study.Study`), and their registry.
+
+| study | rows | paper |
+|---|---|---|
+| `depth` | dqn on pixels with ResNet-18/34/50 | Table 1 |
+| `action-space` | dqn (single), ppo (vectorized), iql, vdn, qmix, ippo, mappo | Table 2 |
+| `replay` | dqn, replay on (1 or 2 collectors, or 2 sampling threads) or off | Table 3 |
+| `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
+| `sweep` | every action-space algorithm at each learning rate of `SWEEP_LRS` | the fair fight |
+| `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
+
+Adding a study: one module here defining `STUDY`, and one line in `STUDIES` below.
+"""
+from __future__ import annotations
+
+from marl_arm.bench.studies import action_space, depth, joints, pixels, replay, sweep
+from marl_arm.bench.study import PROFILES, Study, check_profile
+
+STUDIES: dict[str, Study] = {study.name: study for study in (
+    depth.STUDY,
+    action_space.STUDY,
+    replay.STUDY,
+    joints.STUDY,
+    sweep.STUDY,
+    pixels.STUDY,
+)}
+
+
+def get_study(name: str) -> Study:
+    """The study called `name`; a `ValueError` naming the choices otherwise."""
+    if name not in STUDIES:
+        raise ValueError(f"study must be one of {tuple(STUDIES)} or 'all', got {name!r}")
+    return STUDIES[name]
+
+
+__all__ = ["PROFILES", "STUDIES", "Study", "check_profile", "get_study"]

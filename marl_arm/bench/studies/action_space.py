@@ -1,0 +1,32 @@
+"""`action-space` (paper Table 2): one agent for the whole arm or one per joint, on state.
+
+dqn on the single space `Discrete(n**m)`, ppo on the vectorized `MultiDiscrete([n]*m)`, and the
+joint-as-agent learners (iql, vdn, qmix, ippo, mappo), every row the same frame budget.
+"""
+from __future__ import annotations
+
+from marl_arm.bench.studies._shared import (
+    ACTION_SPACE_ALGOS,
+    STATE,
+    action_space_name,
+    scheme,
+    state_budgets,
+)
+from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, paper
+
+_PAPER = {"dqn": {"steps": 46, "training_h": 7.5}, "ppo": {"steps": 73, "training_h": 13.5}}
+
+
+def _rows(profile: str) -> list[RunSpec]:
+    return [RunSpec(algo, {"scheme": scheme(algo), "action_space": action_space_name(algo, 3)},
+                    dict(algo=algo, **STATE), _PAPER.get(algo, {}))
+            for algo in ACTION_SPACE_ALGOS]
+
+
+STUDY = Study(
+    name="action-space", title="Action space: one agent or one per joint (paper Table 2)",
+    budgets=state_budgets(15_000, 300_000), rows=_rows,
+    columns=(ROW, ("scheme", column("scheme")), ("action space", column("action_space")),
+             SUCCESS, STEPS, TRAIN_MIN, FRAMES_TO, SEEDS, ("paper steps", paper("steps")),
+             ("paper training (h)", paper("training_h"))))

@@ -1,0 +1,27 @@
+"""`joints` (beyond the paper): dqn on the single space and vdn with one agent per joint for
+m = 2..7 joints, where the single space grows as n**m; baselines per joint count."""
+from __future__ import annotations
+
+from marl_arm.bench.studies._shared import STATE, action_space_name, scheme, state_budgets
+from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, learned
+
+_JOINT_COUNTS = {"smoke": (2, 7), "quick": (2, 3, 4, 5, 6, 7), "paper": (2, 3, 4, 5, 6, 7)}
+_ALGOS = {"smoke": ("dqn", "vdn"), "quick": ("dqn", "vdn"), "paper": ("dqn", "ppo", "vdn", "mappo")}
+
+
+def _rows(profile: str) -> list[RunSpec]:
+    return [RunSpec(f"{algo} m={m}", {"joints": m, "scheme": scheme(algo),
+                                      "action_space": action_space_name(algo, m)},
+                    dict(algo=algo, num_joints=m, **STATE))
+            for m in _JOINT_COUNTS[profile] for algo in _ALGOS[profile]]
+
+
+STUDY = Study(
+    name="joints", title="Scaling with the number of joints (beyond the paper)",
+    budgets=state_budgets(6_000, 200_000), rows=_rows, baseline_columns={"num_joints": "joints"},
+    columns=(ROW, ("joints", column("joints")), ("scheme", column("scheme")),
+             ("action space", column("action_space")),
+             ("parameters (M)", learned("parameters", 1e6, 3)),
+             ("memory (MB)", learned("megabytes", 1, 2)), SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN,
+             SEEDS))

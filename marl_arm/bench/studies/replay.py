@@ -1,0 +1,43 @@
+"""`replay` (paper Table 3): dqn with replay on (one or two collector processes, or two
+sampling threads) or off, on state; the paper's converging time beside ours."""
+from __future__ import annotations
+
+from marl_arm.bench.studies._shared import STATE, state_budgets
+from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.tables import (
+    CONVERGED_SUCCESS,
+    FRAMES_TO,
+    ROW,
+    SEEDS,
+    SUCCESS,
+    TRAIN_MIN,
+    column,
+    converge,
+    paper,
+)
+
+_ROWS = [
+    ("replay, 1 process", {"replay": True, "collectors": 1, "sampling_threads": 0},
+     dict(replay=True, workers=1), {"converging_h": 7.5, "threads": 2}),
+    ("replay, 2 collector processes", {"replay": True, "collectors": 2, "sampling_threads": 0},
+     dict(replay=True, workers=2), {}),
+    ("replay, 2 sampling threads", {"replay": True, "collectors": 1, "sampling_threads": 2},
+     dict(replay=True, prefetch=2), {}),
+    ("no replay", {"replay": False, "collectors": 1, "sampling_threads": 0},
+     dict(replay=False), {"converging_h": 17, "threads": 1}),
+]
+
+
+def _rows(profile: str) -> list[RunSpec]:
+    return [RunSpec(label, columns, dict(algo="dqn", **STATE, **train), paper_figures)
+            for label, columns, train, paper_figures in _ROWS]
+
+
+STUDY = Study(
+    name="replay", title="Replay and threads (paper Table 3)",
+    budgets=state_budgets(15_000, 300_000), rows=_rows,
+    columns=(ROW, ("replay", column("replay")), ("collector processes", column("collectors")),
+             ("sampling threads", column("sampling_threads")), SUCCESS, TRAIN_MIN,
+             (f"minutes to {CONVERGED_SUCCESS:.0%} (seeds)", converge("wall_s", 60, 1)),
+             FRAMES_TO, SEEDS, ("paper converging (h)", paper("converging_h")),
+             ("paper threads", paper("threads"))))
