@@ -89,9 +89,13 @@ def _plot(args: argparse.Namespace) -> None:
 
 
 def _format_eval(result: dict) -> str:
+    import math
+
+    steps = result["mean_success_steps"]  # NaN (or null in JSON) when nothing succeeded
+    steps = "-" if steps is None or math.isnan(steps) else f"{steps:.1f}"
     return (f"success {result['success_rate']:.1%} (95% CI {result['success_ci95_low']:.1%}"
             f"..{result['success_ci95_high']:.1%}) over {result['episodes']} episodes from seed "
-            f"{result['first_seed']}; {result['mean_success_steps']:.1f} steps per success; "
+            f"{result['first_seed']}; {steps} steps per success; "
             f"{result['seconds_per_task']:.3f} s per task; policy "
             f"{result['policy_ms_per_step']:.2f} ms per step")
 

@@ -1,6 +1,7 @@
 """`marl-arm demo`: the three reference controllers on seeded episodes, a table and a filmstrip."""
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -46,8 +47,9 @@ def run_demo(config: DemoConfig) -> dict:
           f"num_joints={config.num_joints}, seeds {config.seed}..{last_seed}")
     print(f"{'controller':<10} {'success':>8} {'95% CI':>14} {'steps':>6}")
     for name, row in rows.items():
-        print(f"{name:<10} {row['success_rate']:>8.2f} "
-              f"{'[%.2f, %.2f]' % tuple(row['ci95']):>14} {row['mean_success_steps']:>6.1f}")
+        steps = row["mean_success_steps"]  # NaN when nothing succeeded
+        print(f"{name:<10} {row['success_rate']:>8.2f} {'[%.2f, %.2f]' % tuple(row['ci95']):>14} "
+              f"{'-' if math.isnan(steps) else f'{steps:.1f}':>6}")
     filmstrip = save_filmstrip(config, os.path.join(config.out, "scripted_episode.png"))
     summary = {"config": vars(config), "controllers": rows, **provenance()}
     write_json_atomic(os.path.join(config.out, "summary.json"), summary)

@@ -246,3 +246,13 @@ def test_a_committed_table_is_recomputed_from_its_runs(study):
     with open(os.path.join(study_dir, "table.csv")) as stream:
         committed = stream.read()
     assert table_csv(build_table(get_study(study), read_runs(study_dir))) == committed
+
+
+@pytest.mark.parametrize("steps", [float("nan"), None])
+def test_eval_prints_a_dash_when_nothing_succeeded(steps):
+    from marl_arm.cli import _format_eval
+
+    result = {"success_rate": 0.0, "success_ci95_low": 0.0, "success_ci95_high": 0.49,
+              "episodes": 4, "first_seed": 1_000_000, "mean_success_steps": steps,
+              "seconds_per_task": 0.1, "policy_ms_per_step": 0.2}
+    assert "; - steps per success;" in _format_eval(result)
