@@ -1,0 +1,291 @@
+"""Files read from disk run nothing; corrupt checkpoints, full disks, diverged losses and two
+processes on one directory end in one-line errors, never in lost results (issue 14)."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+
+from marl_arm.bench import BenchOptions, plan_jobs, run_study
+from marl_arm.cli import main as cli_main
+from marl_arm.locks import LOCK_NAME, DirectoryBusy, claim
+from marl_arm.trainers import TrainConfig, Trainer
+from marl_arm.trainers.checkpoint import (
+    CHECKPOINT_NAME,
+    FORMAT,
+    PREVIOUS_NAME,
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+)
+from marl_arm.trainers.metrics import read_metrics
+from marl_arm.trainers.trainer import TrainingDiverged
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TINY = dict(algo="dqn", frames=300, frames_per_batch=100, eval_every=100, eval_episodes=2,
+            batch_size=32, updates_per_batch=2, max_cycles=15, object_set="cube",
+            buffer_size=1000)
+
+
+def tiny(out, **changes) -> TrainConfig:
+    return TrainConfig.from_options(**{**TINY, **changes, "out": str(out)})
+
+
+def cli_argv(config: TrainConfig) -> list[str]:
+    """`marl-arm train` options that give `config`."""
+    argv = []
+    for name, value in config.to_options().items():
+        flag = name.replace("_", "-")
+        argv.append(f"--{'' if value else 'no-'}{flag}" if isinstance(value, bool)
+                    else f"--{flag}={value}")
+    return argv
+
+
+def one_line_error(capsys, argv: list[str]) -> str:
+    """Run `marl-arm *argv`, which must fail with status 2; its stderr, checked to be one line."""
+    with pytest.raises(SystemExit) as stop:
+        cli_main(argv)
+    assert stop.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines  # one line, no traceback
+    return lines[0]
+
+
+def history(out) -> list[tuple]:
+    return [(r["kind"], r["frames"], r.get("loss"), r.get("success_rate"))
+            for r in read_metrics(out)]
+
+
+def assert_same_run(one, other) -> None:
+    """Same metrics (but for timings) and the same final weights."""
+    assert history(one) == history(other)
+    weights = [load_checkpoint(out)["modules"] for out in (one, other)]
+    for module, state in weights[1].items():
+        for name, tensor in state.items():
+            assert torch.equal(weights[0][module][name], tensor), (module, name)
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    """A tiny uninterrupted 300-frame run, with checkpoints at 100, 200 and 300 frames."""
+    config = tiny(tmp_path_factory.mktemp("straight") / "run")
+    Trainer(config).run()
+    return config
+
+
+class ShellCommand:
+    """Unpickling this runs `command` in a shell: what a crafted checkpoint would hold."""
+
+    def __init__(self, command: str):
+        self.command = command
+
+    def __reduce__(self):
+        return os.system, (self.command,)
+
+
+# -- checkpoints that run nothing ------------------------------------------------------------
+def test_a_crafted_checkpoint_runs_nothing(tmp_path, capsys):
+    marker = tmp_path / "the-payload-ran"
+    run_dir = tmp_path / "shared-run"
+    run_dir.mkdir()
+    torch.save({"format": FORMAT, "modules": ShellCommand(f"touch {marker}")},
+               run_dir / CHECKPOINT_NAME)
+    line = one_line_error(capsys, ["eval", str(run_dir), "--episodes", "1"])
+    assert str(run_dir / CHECKPOINT_NAME) in line and "posix.system" in line
+    with pytest.raises(CheckpointError, match="refused"):
+        Trainer(tiny(run_dir), resume=True)
+    assert not marker.exists()
+
+
+def test_a_checkpoint_is_saved_as_plain_containers_only(straight, tmp_path):
+    payload = load_checkpoint(straight.out)
+    torch.save(payload["rng"], tmp_path / "rng.pt")  # numpy's state holds an ndarray
+    with pytest.raises(Exception, match="numpy"):
+        torch.load(tmp_path / "rng.pt", weights_only=True)
+    torch.load(os.path.join(straight.out, CHECKPOINT_NAME), weights_only=True)
+    with pytest.raises(TypeError, match=r"payload\['agent'\].*ShellCommand"):
+        save_checkpoint(tmp_path, {"agent": ShellCommand("true")})
+    assert not (tmp_path / CHECKPOINT_NAME).exists()
+
+
+# -- corrupt checkpoints -----------------------------------------------------------------------
+def _truncate(path) -> None:
+    data = open(path, "rb").read()
+    open(path, "wb").write(data[: len(data) // 2])
+
+
+def _garbage(path) -> None:
+    open(path, "wb").write(b"not a checkpoint\n" * 64)
+
+
+@pytest.mark.parametrize("damage", [_truncate, _garbage], ids=["truncated", "garbage"])
+def test_an_unreadable_checkpoint_is_one_line_and_resume_falls_back(straight, tmp_path, capsys,
+                                                                    damage):
+    """eval refuses in one line; resume starts from the older checkpoint, saying so, and still
+    ends where the uninterrupted run did."""
+    part = straight.replace(frames=200, out=str(tmp_path / "part"))
+    Trainer(part).run()
+    newest = os.path.join(part.out, CHECKPOINT_NAME)
+    damage(newest)
+    line = one_line_error(capsys, ["eval", part.out, "--episodes", "1"])
+    assert line.startswith(f"marl-arm eval: error: {newest}: unreadable checkpoint (")
+    assert PREVIOUS_NAME in line  # and it points at the older one
+    Trainer(straight.replace(out=part.out), resume=True).run()
+    warning = capsys.readouterr().err
+    assert f"{newest}: unreadable checkpoint" in warning and "resuming from the older" in warning
+    assert_same_run(part.out, straight.out)
+
+
+@pytest.mark.parametrize("changes", [dict(prioritized=True), dict(memmap=True)])
+def test_prioritized_and_memmap_buffers_resume_exactly(tmp_path, changes):
+    whole = tiny(tmp_path / "whole", **changes)
+    Trainer(whole).run()
+    part = whole.replace(frames=100, out=str(tmp_path / "part"))
+    Trainer(part).run()
+    Trainer(whole.replace(out=part.out), resume=True).run()
+    assert_same_run(part.out, whole.out)
+
+
+# -- a full disk -------------------------------------------------------------------------------
+def _full_disk_save(payload, stream) -> None:
+    """torch.save on a disk that fills up halfway."""
+    stream.write(b"PK\x03\x04 half a checkpoint")
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_a_full_disk_during_a_checkpoint_keeps_the_previous_ones(straight, tmp_path, capsys,
+                                                                 monkeypatch):
+    part = straight.replace(frames=200, out=str(tmp_path / "part"))
+    Trainer(part).run()
+    names = (CHECKPOINT_NAME, PREVIOUS_NAME, "final_eval.json")
+    before = {name: open(os.path.join(part.out, name), "rb").read() for name in names}
+    monkeypatch.setattr(torch, "save", _full_disk_save)
+    line = one_line_error(capsys, ["train", *cli_argv(straight.replace(out=part.out)),
+                                   "--resume"])
+    assert f"no space left on the device while writing {part.out}/{CHECKPOINT_NAME}" in line
+    assert {name: open(os.path.join(part.out, name), "rb").read() for name in names} == before
+    assert not [name for name in os.listdir(part.out) if name.endswith(".tmp")]
+
+
+def test_a_full_disk_during_a_table_write_keeps_the_previous_table(tmp_path, capsys,
+                                                                    monkeypatch):
+    """`marl-arm plot` rewriting a committed study's table on a full disk."""
+    study_dir = tmp_path / "joints"
+    shutil.copytree(os.path.join(REPO, "results", "joints"), study_dir)
+    before = {name: (study_dir / name).read_bytes() for name in ("table.md", "table.csv")}
+
+    def full_disk_fsync(handle):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fsync", full_disk_fsync)
+    line = one_line_error(capsys, ["plot", "joints", "--out", str(tmp_path)])
+    assert f"no space left on the device while writing {study_dir / 'table.md'}" in line
+    assert {name: (study_dir / name).read_bytes() for name in before} == before
+    assert not [name for name in os.listdir(study_dir) if name.endswith(".tmp")]
+
+
+# -- a diverged loss ---------------------------------------------------------------------------
+def test_a_nan_loss_stops_the_run(straight, tmp_path, capsys):
+    """Weights gone NaN (as a diverged update leaves them) give a NaN loss at the next update:
+    the run stops with an error row in metrics.jsonl and a non-zero exit."""
+    part = straight.replace(frames=100, out=str(tmp_path / "part"))
+    Trainer(part).run()
+    payload = load_checkpoint(part.out)
+    for state in payload["modules"].values():
+        for tensor in state.values():
+            if tensor.is_floating_point():
+                tensor.fill_(float("nan"))
+    save_checkpoint(part.out, payload)
+    line = one_line_error(capsys, ["train", *cli_argv(straight.replace(out=part.out)),
+                                   "--resume"])
+    assert "the loss became nan at frame 200" in line
+    last = read_metrics(part.out)[-1]
+    assert last["kind"] == "error" and "the loss became nan" in last["error"]
+    with pytest.raises(TrainingDiverged):
+        Trainer(straight.replace(out=part.out), resume=True).run()
+
+
+def test_a_batch_without_an_update_records_no_loss(tmp_path):
+    config = tiny(tmp_path / "run", frames=200, batch_size=150, eval_every=200)
+    Trainer(config).run()
+    losses = [r["loss"] for r in read_metrics(config.out) if r["kind"] == "train"]
+    assert losses[0] is None and isinstance(losses[1], float)
+
+
+# -- one owner per directory -------------------------------------------------------------------
+def _wait_for_holder(lock_path, child, timeout_s=120) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not (os.path.exists(lock_path) and open(lock_path).read().strip()):
+        assert child.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+
+
+def test_two_trainings_on_one_run_directory(tmp_path, capsys):
+    """The second is refused naming the first's pid; killed, the first frees the directory."""
+    config = tiny(tmp_path / "run", frames=100_000, eval_every=50_000)
+    child = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "train", *cli_argv(config)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for_holder(os.path.join(config.out, LOCK_NAME), child)
+        line = one_line_error(capsys, ["train", *cli_argv(config), "--resume"])
+        assert f"{config.out} is in use by pid {child.pid} " in line
+        with pytest.raises(DirectoryBusy):
+            claim(config.out)
+    finally:
+        child.kill()
+        child.wait()
+    claim(config.out).release()  # the kernel dropped the killed holder's lock
+
+
+def _bench_child(out):
+    return subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
+                             "--profile", "smoke", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def test_two_bench_invocations_share_the_work(tmp_path):
+    """Two `marl-arm bench` on one folder: each job trained once, by one of them, and the
+    table of one invocation; a finished job is never run again, even with its checkpoints
+    corrupted."""
+    shared, alone = tmp_path / "shared", tmp_path / "alone"
+    first = _bench_child(shared)
+    time.sleep(1.0)
+    second = _bench_child(shared)
+    errors = [child.communicate(timeout=900)[1] for child in (first, second)]
+    assert [first.returncode, second.returncode] == [0, 0], errors
+    assert "is in use by pid" in "".join(errors)  # one said which process held which job
+    run_study("joints", BenchOptions(study="joints", profile="smoke", out=str(alone)), "alone")
+    jobs = plan_jobs("joints", "smoke", None, str(shared))
+    for job in (j for j in jobs if j["kind"] == "train"):
+        frames = [r["frames"] for r in read_metrics(job["run_dir"]) if r["kind"] == "train"]
+        assert frames == sorted(set(frames)), job["run_dir"]  # no row written twice
+        assert load_checkpoint(job["run_dir"])["counters"]["starts"] == 1
+    _assert_same_study(shared / "joints", alone / "joints")
+
+    results = {job["run_dir"]: os.stat(os.path.join(job["run_dir"], "result.json")).st_mtime_ns
+               for job in jobs}
+    trained = next(job for job in jobs if job["kind"] == "train")
+    for name in (CHECKPOINT_NAME, PREVIOUS_NAME):
+        _garbage(os.path.join(trained["run_dir"], name))
+    again = run_study("joints", BenchOptions(study="joints", profile="smoke", out=str(shared)),
+                      "again")
+    assert again["invocations"][-1]["execution"]["jobs_run_this_invocation"] == 0
+    assert {run_dir: os.stat(os.path.join(run_dir, "result.json")).st_mtime_ns
+            for run_dir in results} == results
+
+
+def _assert_same_study(one, other) -> None:
+    from test_bench import _comparable_cells, _comparable_rows
+
+    assert _comparable_rows(one) == _comparable_rows(other)
+    assert _comparable_cells(one) == _comparable_cells(other)
+    meta = json.loads((one / "meta.json").read_text())
+    assert len(meta["invocations"]) == 2  # both invocations recorded, neither lost
