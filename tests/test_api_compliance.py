@@ -22,25 +22,31 @@ from pettingzoo.utils.conversions import parallel_to_aec
 from conftest import ENV_VARIANTS, make_env, variant_id
 from marl_arm.envs import arm_grasp_v0
 from marl_arm.envs.registration import GYMNASIUM_IDS, PETTINGZOO_ID
+from marl_arm.robots import ROBOTS
 
-variants = pytest.mark.parametrize("variant", ENV_VARIANTS, ids=variant_id)
-
-
-@variants
-def test_parallel_api(variant):
-    parallel_api_test(make_env(*variant), num_cycles=150)
-
-
-@variants
-def test_parallel_seed(variant):
-    parallel_seed_test(functools.partial(make_env, *variant), num_cycles=60)
+# Every face on the default Kuka; the Panda on the faces that differ most (its joint table,
+# wrist rule and gripper are the only things that change).
+ROBOT_VARIANTS = [("kuka", v) for v in ENV_VARIANTS] + [
+    ("panda", v) for v in (ENV_VARIANTS[0], ENV_VARIANTS[3], ENV_VARIANTS[4])]
+variants = pytest.mark.parametrize(
+    "robot,variant", ROBOT_VARIANTS, ids=[f"{r}-{variant_id(v)}" for r, v in ROBOT_VARIANTS])
 
 
 @variants
-def test_aec_api(variant):
+def test_parallel_api(robot, variant):
+    parallel_api_test(make_env(*variant, robot=robot), num_cycles=150)
+
+
+@variants
+def test_parallel_seed(robot, variant):
+    parallel_seed_test(functools.partial(make_env, *variant, robot=robot), num_cycles=60)
+
+
+@variants
+def test_aec_api(robot, variant):
     obs_type, continuous, joints = variant
-    api_test(arm_grasp_v0.env(obs_type=obs_type, continuous=continuous, num_joints=joints,
-                              object_set="cube", image_size=32), num_cycles=60)
+    api_test(arm_grasp_v0.env(robot=robot, obs_type=obs_type, continuous=continuous,
+                              num_joints=joints, object_set="cube", image_size=32), num_cycles=60)
 
 
 def test_max_cycles():
@@ -65,30 +71,38 @@ def test_human_mode_without_display_is_a_clear_error(monkeypatch):
         make_env(render_mode="human")
 
 
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
 @pytest.mark.parametrize("env_id", sorted(GYMNASIUM_IDS))
 @pytest.mark.parametrize("obs_type", ["state", "pixels"])
-def test_gymnasium_check_env(env_id, obs_type):
-    env = gymnasium.make(env_id, obs_type=obs_type, object_set="cube", image_size=32)
+def test_gymnasium_check_env(env_id, obs_type, robot):
+    env = gymnasium.make(env_id, robot=robot, obs_type=obs_type, object_set="cube",
+                         image_size=32)
     check_env(env.unwrapped, skip_render_check=True)
 
 
-def test_registries_build_every_id():
-    assert isinstance(pettingzoo.make("parallel", PETTINGZOO_ID, obs_type="state"),
-                      arm_grasp_v0.ArmGraspEnv)
-    assert isinstance(pettingzoo.make("aec", PETTINGZOO_ID, obs_type="state"),
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_registries_build_every_id(robot):
+    parallel = pettingzoo.make("parallel", PETTINGZOO_ID, robot=robot, obs_type="state")
+    assert isinstance(parallel, arm_grasp_v0.ArmGraspEnv)
+    assert parallel.robot == ROBOTS[robot]()
+    assert isinstance(pettingzoo.make("aec", PETTINGZOO_ID, robot=robot, obs_type="state"),
                       pettingzoo.AECEnv)
-    spaces = {env_id: gymnasium.make(env_id, obs_type="state").action_space
-              for env_id in GYMNASIUM_IDS}
-    assert spaces["marl_arm/ArmGraspSingle-v0"] == gymnasium.spaces.Discrete(27)
-    assert spaces["marl_arm/ArmGraspVector-v0"] == gymnasium.spaces.MultiDiscrete([3, 3, 3])
+    envs = {env_id: gymnasium.make(env_id, robot=robot, obs_type="state")
+            for env_id in GYMNASIUM_IDS}
+    assert all(env.unwrapped.config.robot == robot for env in envs.values())
+    assert envs["marl_arm/ArmGraspSingle-v0"].action_space == gymnasium.spaces.Discrete(27)
+    assert (envs["marl_arm/ArmGraspVector-v0"].action_space
+            == gymnasium.spaces.MultiDiscrete([3, 3, 3]))
 
 
-@pytest.mark.parametrize("variant", [ENV_VARIANTS[0], ENV_VARIANTS[3]], ids=variant_id)
-def test_torchrl_pettingzoo_wrapper_specs(variant):
+@pytest.mark.parametrize("robot,variant", [("kuka", ENV_VARIANTS[0]), ("kuka", ENV_VARIANTS[3]),
+                                           ("panda", ENV_VARIANTS[0])],
+                         ids=["kuka-state", "kuka-pixels", "panda-state"])
+def test_torchrl_pettingzoo_wrapper_specs(robot, variant):
     from torchrl.envs import PettingZooWrapper
     from torchrl.envs.utils import check_env_specs
 
-    env = make_env(*variant)
+    env = make_env(*variant, robot=robot)
     wrapped = PettingZooWrapper(env=env, group_map={"joint": env.possible_agents},
                                 use_mask=False)
     check_env_specs(wrapped)

@@ -5,17 +5,20 @@ import pytest
 
 from baselines import POLICIES, PresetProgramPolicy, RandomPolicy, ScriptedIKPolicy, evaluate_policy
 from conftest import make_env
+from marl_arm.robots import ROBOTS
 
 
-def test_scripted_controller_succeeds_on_cubes():
-    stats = evaluate_policy(ScriptedIKPolicy(), make_env(), range(1000, 1050))
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_scripted_controller_succeeds_on_cubes(robot):
+    stats = evaluate_policy(ScriptedIKPolicy(), make_env(robot=robot), range(1000, 1050))
     assert stats.success_rate >= 0.8, stats
     assert stats.mean_success_steps < 32
 
 
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
 @pytest.mark.parametrize("num_joints,continuous", [(4, False), (6, False), (3, True)])
-def test_scripted_controller_works_on_other_faces(num_joints, continuous):
-    env = make_env(num_joints=num_joints, continuous=continuous)
+def test_scripted_controller_works_on_other_faces(num_joints, continuous, robot):
+    env = make_env(num_joints=num_joints, continuous=continuous, robot=robot)
     stats = evaluate_policy(ScriptedIKPolicy(), env, range(2000, 2010))
     assert stats.success_rate >= 0.5, stats
 

@@ -28,9 +28,10 @@ def test_joint_0_is_the_least_significant_digit():
     assert list(decode_single(26, 3, 3)) == [2, 2, 2]
 
 
-@pytest.mark.parametrize("obs_type", ["state", "pixels"])
-def test_single_action_and_its_decoded_joint_actions_agree(obs_type):
-    kwargs = dict(obs_type=obs_type, object_set="cube", image_size=32)
+@pytest.mark.parametrize("obs_type,robot", [("state", "kuka"), ("pixels", "kuka"),
+                                            ("state", "panda")])
+def test_single_action_and_its_decoded_joint_actions_agree(obs_type, robot):
+    kwargs = dict(obs_type=obs_type, object_set="cube", image_size=32, robot=robot)
     single = ArmGraspSingleAgentEnv("single", **kwargs)
     vector = ArmGraspSingleAgentEnv("vector", **kwargs)
     parallel = ArmGraspSingleAgentEnv("single", **kwargs).parallel_env

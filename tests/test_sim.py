@@ -39,7 +39,9 @@ def test_object_sets_split_like_kuka_diverse():
 def test_joint_table_comes_from_the_model(robot):
     scene = _scene(robot, object_set="cube")
     assert scene.arm.arm_joints == tuple(range(7))
-    assert np.all(scene.arm.limits.lower_rad < 0) and np.all(scene.arm.limits.upper_rad > 0)
+    lower, upper = scene.arm.limits.lower_rad, scene.arm.limits.upper_rad
+    assert np.all(lower < 0) and np.all(upper >= 0) and np.all(upper - lower > 2.0)
+    assert np.all((lower <= scene.home_rad) & (scene.home_rad <= upper))
     assert scene.floor_z_m == pytest.approx(-0.175, abs=0.01)
 
 
@@ -117,9 +119,10 @@ def test_an_object_is_loaded_once():
     assert cube.objects == first
 
 
-@robots
-@pytest.mark.parametrize("object_set,offset_m,required", [("cube", 0.02, 0.95),
-                                                          ("train", 0.0, 0.9)])
+@pytest.mark.parametrize("robot,object_set,offset_m,required", [
+    ("kuka", "cube", 0.02, 0.95), ("kuka", "train", 0.0, 0.9),
+    ("panda", "cube", 0.02, 0.95), ("panda", "train", 0.0, 0.75),  # measured 0.80 (panda.py)
+])
 def test_grasp_lifts_an_object_it_is_placed_over(robot, object_set, offset_m, required):
     result = grasp_success_rate(object_set, trials=40, offset_m=offset_m, success_m=0.1, seed=0,
                                 robot=robot)

@@ -5,7 +5,8 @@ keyword of every face then takes its name.
 """
 from marl_arm.robots.base import Robot
 from marl_arm.robots.kuka import Kuka
+from marl_arm.robots.panda import Panda
 
-ROBOTS: dict[str, type[Robot]] = {"kuka": Kuka}
+ROBOTS: dict[str, type[Robot]] = {"kuka": Kuka, "panda": Panda}
 
 __all__ = ["ROBOTS", "Robot"]
