@@ -152,9 +152,13 @@ def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     args.argv = argv
+    from marl_arm.locks import DirectoryBusy
+
     try:
         args.run(args)
-    except (ValueError, TypeError, FileNotFoundError) as error:
+    # One line, no traceback, for what the user can act on: a bad option or file (unreadable
+    # checkpoints included), a full disk, a directory another process holds, a diverged loss.
+    except (ValueError, TypeError, OSError, DirectoryBusy, FloatingPointError) as error:
         print(f"marl-arm {args.command}: error: {error}", file=sys.stderr)
         sys.exit(2)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -50,12 +51,15 @@ def cli_argv(config: TrainConfig) -> list[str]:
 
 
 def one_line_error(capsys, argv: list[str]) -> str:
-    """Run `marl-arm *argv`, which must fail with status 2; its stderr, checked to be one line."""
+    """Run `marl-arm *argv`, which must fail with status 2; its error line (the only one
+    beside the progress bars, no traceback)."""
+    capsys.readouterr()  # what came before is not the command's
     with pytest.raises(SystemExit) as stop:
         cli_main(argv)
     assert stop.value.code == 2
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1, lines  # one line, no traceback
+    lines = [line for line in re.split(r"[\r\n]", capsys.readouterr().err)
+             if line.strip() and not re.match(r".* seed \d+: +\d+%\|", line)]
+    assert len(lines) == 1 and lines[0].startswith(f"marl-arm {argv[0]}: error: "), lines
     return lines[0]
 
 

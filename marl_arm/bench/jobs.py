@@ -26,19 +26,30 @@ def read_result(job: dict) -> dict:
         return json.load(stream)
 
 
-def run_job(job: dict, torch_threads: int | None = None) -> dict:
-    """Run `job` to the end (resuming it if it was interrupted); returns its result."""
-    if is_finished(job):
-        return read_result(job)
-    if torch_threads:
-        import torch
+def run_job(job: dict, torch_threads: int | None = None, wait: bool = True) -> dict:
+    """Run `job` to the end (resuming it if it was interrupted); returns its result.
 
-        torch.set_num_threads(torch_threads)
-    result = _train(job) if job["kind"] == "train" else _baseline(job)
-    from marl_arm.atomic import write_json_atomic
+    The job's directory is claimed first (`marl_arm.locks`), so a job is run by one process
+    at a time; another invocation holding it makes this wait for it (and then find it
+    finished), or, without `wait`, raise `DirectoryBusy` naming that process.
+    """
+    from marl_arm.locks import claim
 
-    write_json_atomic(result_path(job), result)
-    return result
+    owner = claim(job["run_dir"], wait=wait)
+    try:
+        if is_finished(job):  # checked under the claim: another invocation may have run it
+            return read_result(job)
+        if torch_threads:
+            import torch
+
+            torch.set_num_threads(torch_threads)
+        result = _train(job) if job["kind"] == "train" else _baseline(job)
+        from marl_arm.atomic import write_json_atomic
+
+        write_json_atomic(result_path(job), result)
+        return result
+    finally:
+        owner.release()
 
 
 def _train(job: dict) -> dict:

@@ -13,7 +13,9 @@ in flight from its checkpoint; every file is written atomically.
 """
 from __future__ import annotations
 
+import functools
 import os
+import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -24,6 +26,7 @@ from marl_arm.bench.jobs import is_finished, run_job
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
+from marl_arm.locks import DirectoryBusy, claim
 from marl_arm.provenance import provenance
 
 EVAL_SEED = 1_000_000
@@ -96,10 +99,24 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
-    for _ in _execute(pending, options):
+    waited_for: list[dict] = []
+    for _ in _execute(pending, options, waited_for):
         bar.update(1)
         write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
     bar.close()
+    # two invocations sharing the study write its files one after the other (meta.json keeps
+    # the history of invocations, read and rewritten)
+    report_claim = claim(os.path.join(study_dir, "runs"), wait=True, name="report.lock")
+    try:
+        return _write_study_files(study_name, options, jobs, study_dir, command, origin, {
+            "jobs_run_this_invocation": len(pending) - len(waited_for),
+            "seconds_this_invocation": round(time.perf_counter() - started, 1)})
+    finally:
+        report_claim.release()
+
+
+def _write_study_files(study_name: str, options: BenchOptions, jobs: list[dict],
+                       study_dir: str, command: str, origin: dict, counts: dict) -> dict:
     write_runs(study_dir, jobs)  # runs.jsonl changes only with its table
     partial = os.path.join(study_dir, PARTIAL_RUNS_NAME)
     if os.path.exists(partial):
@@ -108,23 +125,44 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
                         {"workers": options.workers, "ray_address": options.ray_address,
                          "torch_threads_per_run": (_threads_per_job(options.workers)
                                                    if options.workers > 1 or options.ray_address
-                                                   else torch_threads()),
-                         "jobs_run_this_invocation": len(pending),
-                         "seconds_this_invocation": round(time.perf_counter() - started, 1)})
+                                                   else torch_threads()), **counts})
 
 
-def _execute(jobs: list[dict], options: BenchOptions):
-    """Run `jobs`; yields each job as it finishes."""
+def _execute(jobs: list[dict], options: BenchOptions, waited_for: list[dict]):
+    """Run `jobs`; yields each job as it finishes. A job another invocation holds is left to it
+    and waited for after the rest (and appended to `waited_for`), so that two invocations on
+    one folder share the work and each job is trained once."""
+    for job, busy in _execute_pass(jobs, options, wait=False):
+        if busy is None:
+            yield job
+        else:
+            print(f"marl-arm bench: {busy}; waiting for it", file=sys.stderr)
+            waited_for.append(job)
+    for job, _ in _execute_pass(list(waited_for), options, wait=True):
+        yield job
+
+
+def _execute_pass(jobs: list[dict], options: BenchOptions, wait: bool):
+    """Yields (job, None) as each job finishes, or (job, DirectoryBusy) for a job that another
+    process holds when `wait` is false."""
     if not jobs:
         return
     if options.ray_address:
-        yield from _execute_ray(jobs, options)
+        yield from _execute_ray(jobs, options, wait)
     elif options.workers == 1:
         for job in jobs:
-            run_job(job)
-            yield job
+            yield job, _busy_or_none(functools.partial(run_job, job, wait=wait))
     else:
-        yield from _execute_processes(jobs, options.workers)
+        yield from _execute_processes(jobs, options.workers, wait)
+
+
+def _busy_or_none(get_result) -> DirectoryBusy | None:
+    """Call `get_result`; the `DirectoryBusy` it raised, if it did."""
+    try:
+        get_result()
+    except DirectoryBusy as busy:
+        return getattr(busy, "cause", busy)  # a Ray task's error carries the original
+    return None
 
 
 def _threads_per_job(workers: int) -> int:
@@ -137,20 +175,21 @@ def torch_threads() -> int:
     return torch.get_num_threads()
 
 
-def _execute_processes(jobs: list[dict], workers: int):
+def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(run_job, job, _threads_per_job(workers)): job for job in jobs}
+        futures = {pool.submit(run_job, job, _threads_per_job(workers), wait_for_holder): job
+                   for job in jobs}
         while futures:
             done, _ = wait(futures, return_when=FIRST_COMPLETED)
             for future in done:
-                future.result()
-                yield futures.pop(future)
+                busy = _busy_or_none(future.result)
+                yield futures.pop(future), busy
 
 
-def _execute_ray(jobs: list[dict], options: BenchOptions):
+def _execute_ray(jobs: list[dict], options: BenchOptions, wait_for_holder: bool):
     try:
         import ray
     except ImportError as error:
@@ -160,12 +199,12 @@ def _execute_ray(jobs: list[dict], options: BenchOptions):
         address = None if options.ray_address == "local" else options.ray_address
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(run_job)
-    pending = {remote.remote(job, 1): job for job in jobs}
+    pending = {remote.remote(job, 1, wait_for_holder): job for job in jobs}
     try:
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
-            ray.get(done[0])
-            yield pending.pop(done[0])
+            busy = _busy_or_none(functools.partial(ray.get, done[0]))
+            yield pending.pop(done[0]), busy
     finally:
         if started_here:
             ray.shutdown()

@@ -30,7 +30,8 @@ CHECKPOINT_NAME = "checkpoint.pt"
 PREVIOUS_NAME = "checkpoint.previous.pt"
 FORMAT = "marl-arm-checkpoint/1"
 _TAG = "__marl_arm_plain__"  # marks a dict that stands for a value that is not plain
-_LEAVES = (type(None), bool, int, float, str, bytes)
+# values torch's weights_only reader accepts as they are (torch.Size before the tuples)
+_LEAVES = (type(None), bool, int, float, str, bytes, torch.Size, torch.device, torch.dtype)
 
 
 class CheckpointError(ValueError):
@@ -72,7 +73,8 @@ def to_plain(value, where: str = "payload"):
                 "data": torch.from_numpy(np.ascontiguousarray(value).copy())}
     if isinstance(value, dict):
         items = ((key, to_plain(item, f"{where}[{key!r}]")) for key, item in value.items())
-        return OrderedDict(items) if isinstance(value, OrderedDict) else dict(items)
+        return _with_metadata(OrderedDict(items), value) if isinstance(value, OrderedDict) \
+            else dict(items)
     if isinstance(value, (list, tuple)):
         items = [to_plain(item, f"{where}[{k}]") for k, item in enumerate(value)]
         return items if isinstance(value, list) else tuple(items)
@@ -90,11 +92,20 @@ def from_plain(value):
         return _rebuild(value)
     if isinstance(value, dict):
         items = ((key, from_plain(item)) for key, item in value.items())
-        return OrderedDict(items) if isinstance(value, OrderedDict) else dict(items)
+        return _with_metadata(OrderedDict(items), value) if isinstance(value, OrderedDict) \
+            else dict(items)
     if isinstance(value, (list, tuple)):
         items = [from_plain(item) for item in value]
         return items if isinstance(value, list) else tuple(items)
     return value
+
+
+def _with_metadata(copy: OrderedDict, original: OrderedDict) -> OrderedDict:
+    """`copy` with the `_metadata` of `original`: a state dict keeps its layout there (module
+    versions, a replay buffer storage's batch sizes), and weights_only reads it back."""
+    if hasattr(original, "_metadata"):
+        copy._metadata = to_plain(original._metadata, "_metadata")
+    return copy
 
 
 def _rebuild(tagged: dict):

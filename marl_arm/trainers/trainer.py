@@ -12,6 +12,7 @@ buffer), and gives the same evaluations.
 from __future__ import annotations
 
 import functools
+import math
 import os
 import random
 import time
@@ -28,8 +29,17 @@ from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.observations import state_size
 from marl_arm.evaluation import evaluate_policy
-from marl_arm.trainers.checkpoint import (CHECKPOINT_NAME, load_checkpoint, rng_state,
-                                          save_checkpoint, set_rng_state)
+from marl_arm.locks import claim
+from marl_arm.trainers.checkpoint import (
+    PREVIOUS_NAME,
+    CheckpointError,
+    has_checkpoint,
+    load_checkpoint,
+    load_resumable,
+    rng_state,
+    save_checkpoint,
+    set_rng_state,
+)
 from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.env_factory import make_env
 from marl_arm.trainers.learned_policy import LearnedPolicy
@@ -60,13 +70,18 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+class TrainingDiverged(FloatingPointError):
+    """The loss became NaN or infinite; the run stopped."""
+
+
 class Trainer:
     """Trains `config.algo` and evaluates it on seeds disjoint from training."""
 
     def __init__(self, config: TrainConfig, resume: bool = False):
         self.config = config
-        checkpoint_path = os.path.join(config.out, CHECKPOINT_NAME)
-        if os.path.exists(checkpoint_path) and not resume:
+        self._claim = claim(config.out)  # one process per run directory (DirectoryBusy)
+        if has_checkpoint(config.out) and not resume:
+            self._claim.release()
             raise ValueError(f"{config.out} already holds a run; pass resume=True (--resume) "
                              f"to continue it, or choose another out directory")
         _seed_everything(config.seed)
@@ -75,8 +90,12 @@ class Trainer:
         self.buffer = self._make_buffer()
         self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0, "segments": 0,
                          "next_eval": config.eval_every, "wall_s": 0.0}
-        if resume and os.path.exists(checkpoint_path):
-            self._restore(load_checkpoint(checkpoint_path))
+        if resume and has_checkpoint(config.out):
+            try:
+                self._restore(load_resumable(config.out))
+            except BaseException:
+                self._claim.release()
+                raise
         write_json_atomic(os.path.join(config.out, "config.json"), config.to_dict())
         self.metrics = MetricsLog(config.out)
         self.metrics.truncate_after(self.counters["frames"])
@@ -161,7 +180,14 @@ class Trainer:
 
     # -- the loop -----------------------------------------------------------------------
     def run(self) -> dict:
-        """Train until `config.frames`; returns the final evaluation."""
+        """Train until `config.frames`; returns the final evaluation. The run directory is
+        given back at the end, whether the run finished or failed."""
+        try:
+            return self._run_to_the_end()
+        finally:
+            self._claim.release()
+
+    def _run_to_the_end(self) -> dict:
         config, counters = self.config, self.counters
         counters["starts"] += 1
         started = time.perf_counter() - counters["wall_s"]
@@ -187,11 +213,15 @@ class Trainer:
                 frames = batch.numel()
                 counters["frames"] += frames
                 counters["batches"] += 1
+                updates = counters["updates"]
                 values = {**self._learn(batch), **self.agent.after_batch(frames)}
+                if counters["updates"] == updates:
+                    values["loss"] = None  # no update yet: the buffer holds less than a batch
                 collector.update_policy_weights_()
                 counters["wall_s"] = time.perf_counter() - started
                 values["fps"] = counters["frames"] / max(counters["wall_s"], 1e-9)
                 self.metrics.write("train", counters["frames"], counters["wall_s"], values)
+                self._stop_if_diverged(values["loss"])
                 bar.update(frames)
                 bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
                 if counters["frames"] >= min(counters["next_eval"], config.frames):
@@ -201,6 +231,16 @@ class Trainer:
                     return
         finally:
             collector.shutdown()
+
+    def _stop_if_diverged(self, loss: float | None) -> None:
+        """A NaN or infinite loss ends the run, recorded as an `error` row of the metrics."""
+        if loss is None or math.isfinite(loss):
+            return
+        counters = self.counters
+        message = (f"the loss became {loss} at frame {counters['frames']} (update "
+                   f"{counters['updates']}); training stopped (lower --lr, or check the rewards)")
+        self.metrics.write("error", counters["frames"], counters["wall_s"], {"error": message})
+        raise TrainingDiverged(f"{self.config.out}: {message}")
 
     def _evaluate_and_checkpoint(self, started: float) -> None:
         counters = self.counters
@@ -243,8 +283,12 @@ class Trainer:
 
 def load_trained(run_dir: str):
     """(config, agent) of a finished or checkpointed run, ready to evaluate."""
-    run_dir = os.path.dirname(run_dir) if run_dir.endswith(".pt") else run_dir
-    payload = load_checkpoint(run_dir)
+    try:
+        payload = load_checkpoint(run_dir)  # no fallback: say which checkpoint is evaluated
+    except CheckpointError as error:
+        older = os.path.join(run_dir, PREVIOUS_NAME)
+        hint = f"; the older one may be readable: {older}" if os.path.isfile(older) else ""
+        raise CheckpointError(f"{error}{hint}") from None
     config = TrainConfig(**payload["config"])
     agent = build_agent(config)
     for name, module in agent.modules().items():
