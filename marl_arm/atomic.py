@@ -40,10 +40,10 @@ def write_atomic(path: str | os.PathLike, write: Callable[[BinaryIO], None],
         os.replace(temp, path)
         _fsync_folder(path.parent)
     except OSError as error:
-        if error.errno == errno.ENOSPC and not isinstance(error, DiskFullError):
+        if error.errno in (errno.ENOSPC, errno.EDQUOT) and not isinstance(error, DiskFullError):
             message = f"no space left on the device while writing {path}; the files there " \
                       f"before are intact"
-            raise DiskFullError(errno.ENOSPC, message) from error
+            raise DiskFullError(error.errno, message) from error
         raise
     finally:
         if os.path.exists(temp):

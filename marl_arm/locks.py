@@ -77,6 +77,18 @@ def _holder_line() -> str:
             f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n")
 
 
+def _forget_in_child() -> None:
+    """A forked child (a collector's worker) closes its copies of the lock files: the lock is
+    shared by every copy, so otherwise it would outlive a killed holder for as long as the
+    child lives."""
+    for handle, _ in _held.values():
+        os.close(handle)
+    _held.clear()
+
+
+os.register_at_fork(after_in_child=_forget_in_child)
+
+
 def _drop(path: str) -> None:
     entry = _held.get(path)
     if entry is None:

@@ -293,3 +293,32 @@ def _assert_same_study(one, other) -> None:
     assert _comparable_cells(one) == _comparable_cells(other)
     meta = json.loads((one / "meta.json").read_text())
     assert len(meta["invocations"]) == 2  # both invocations recorded, neither lost
+
+
+def test_a_forked_child_does_not_keep_a_killed_holders_claim(tmp_path):
+    """A collector's forked workers inherit the lock file; the claim still dies with its holder."""
+    child_pid = tmp_path / "child.pid"
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import os, time\n"
+        "from marl_arm.locks import claim\n"
+        f"owner = claim({str(tmp_path)!r})\n"
+        "if os.fork() == 0:\n"
+        f"    open({str(child_pid)!r}, 'w').write(str(os.getpid()))\n"
+        "    time.sleep(60)\n"
+        "    os._exit(0)\n"
+        "time.sleep(60)\n")])
+    try:
+        _wait_for_holder(os.path.join(tmp_path, LOCK_NAME), holder)
+        with pytest.raises(DirectoryBusy, match=f"pid {holder.pid} "):
+            claim(tmp_path)
+    finally:
+        holder.kill()
+        holder.wait()
+    while not child_pid.exists() or not child_pid.read_text():
+        time.sleep(0.05)
+    child = int(child_pid.read_text())
+    try:
+        os.kill(child, 0)  # the forked child is still alive ...
+        claim(tmp_path).release()  # ... and the directory is free
+    finally:
+        os.kill(child, 9)

@@ -31,7 +31,7 @@ PREVIOUS_NAME = "checkpoint.previous.pt"
 FORMAT = "marl-arm-checkpoint/1"
 _TAG = "__marl_arm_plain__"  # marks a dict that stands for a value that is not plain
 # values torch's weights_only reader accepts as they are (torch.Size before the tuples)
-_LEAVES = (type(None), bool, int, float, str, bytes, torch.Size, torch.device, torch.dtype)
+_LEAVES = (type(None), bool, int, float, str, bytes, torch.Size, torch.device)
 
 
 class CheckpointError(ValueError):
