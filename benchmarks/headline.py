@@ -26,11 +26,12 @@ def evaluate_headline_run(run_dir: str, episodes: int) -> list[dict]:
     """One row per object set the run is evaluated on."""
     config, agent = load_trained(run_dir)
     counters = load_checkpoint(run_dir)["counters"]
-    object_sets = [config.object_set] + (["test"] if config.object_set == "train" else [])
+    trained_on = config.env.object_set
+    object_sets = [trained_on] + (["test"] if trained_on == "train" else [])
     rows = []
     for object_set in object_sets:
         result = evaluate_agent(agent, config.replace(object_set=object_set), episodes)
-        rows.append({"run": run_dir, "algo": config.algo, "trained_on": config.object_set,
+        rows.append({"run": run_dir, "algo": config.algo, "trained_on": trained_on,
                      "evaluated_on": object_set, "frames": counters["frames"],
                      "train_wall_s": counters["wall_s"], "train_config": config.to_dict(),
                      **{k: v for k, v in result.items() if not k.startswith("episode_")}})

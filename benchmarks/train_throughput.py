@@ -31,10 +31,10 @@ def training_fps(algo: str, obs_type: str, workers: int, frames: int) -> float:
     """Frames per second of a short training run (collection and learning together)."""
     out = tempfile.mkdtemp(prefix=f"throughput-{algo}-")
     try:
-        config = TrainConfig(algo=algo, obs_type=obs_type,
-                             model="mlp" if obs_type == "state" else "cnn", workers=workers,
-                             frames=frames, frames_per_batch=200 * workers, eval_every=frames,
-                             eval_episodes=1, out=out)
+        config = TrainConfig.from_options(
+            algo=algo, obs_type=obs_type, model="mlp" if obs_type == "state" else "cnn",
+            workers=workers, frames=frames, frames_per_batch=200 * workers, eval_every=frames,
+            eval_episodes=1, out=out)
         Trainer(config).run()
         return [r for r in read_metrics(out) if r["kind"] == "train"][-1]["fps"]
     finally:

@@ -57,8 +57,10 @@ def _config_from(args: argparse.Namespace, config_class, skip=("command", "run")
 
 def _train(args: argparse.Namespace) -> None:
     from marl_arm.trainers import TrainConfig, Trainer
+    from marl_arm.trainers.train_options import given_options
 
-    final = Trainer(_config_from(args, TrainConfig), resume=args.resume).run()
+    config = TrainConfig.from_options(**given_options(args, exclude=("resume",)))
+    final = Trainer(config, resume=args.resume).run()
     print(_format_eval(final))
 
 
@@ -109,11 +111,11 @@ def build_parser() -> argparse.ArgumentParser:
                                             "and save a filmstrip of one")
     _add_dataclass_options(demo, DemoConfig)
     demo.set_defaults(run=lambda args: run_demo(_config_from(args, DemoConfig)))
-    from marl_arm.trainers.config import TrainConfig
+    from marl_arm.trainers.train_options import add_train_options
 
     train = commands.add_parser("train", help="train one algorithm; the run directory gets "
                                               "config.json, metrics, checkpoints")
-    _add_dataclass_options(train, TrainConfig)
+    add_train_options(train)
     train.add_argument("--resume", action="store_true",
                        help="continue the run in --out from its checkpoint")
     train.set_defaults(run=_train)

@@ -5,9 +5,14 @@ import pytest
 import torch
 
 from marl_arm.trainers import TrainConfig
-from marl_arm.trainers.env_factory import GROUP, make_env
+from marl_arm.trainers.faces import GROUP, make_env
 from marl_arm.trainers.mixing_loss import DoubleQMixerLoss
-from marl_arm.trainers.value_based import ValueAgent
+
+
+def _agent(config: TrainConfig):
+    """The algorithm of `config` and its probe env (the caller closes it)."""
+    env = make_env(config.face, config.env, seed=0)
+    return config.algorithm_class(config, env, None), env
 
 
 def _q_values(loss, params, tensordict) -> torch.Tensor:
@@ -20,12 +25,13 @@ def _q_values(loss, params, tensordict) -> torch.Tensor:
 
 @pytest.fixture(scope="module")
 def vdn_batch(tmp_path_factory):
-    config = TrainConfig(algo="vdn", frames=100, frames_per_batch=100, eval_every=100,
-                         max_cycles=10, out=str(tmp_path_factory.mktemp("run")))
-    env = make_env(config)
-    agent = ValueAgent(config, env)
+    config = TrainConfig.from_options(algo="vdn", frames=100, frames_per_batch=100,
+                                      eval_every=100, max_cycles=10,
+                                      out=str(tmp_path_factory.mktemp("run")))
+    agent, env = _agent(config)
     torch.manual_seed(0)
-    batch = agent.prepare(env.rollout(8, policy=agent.collector_policy, break_when_any_done=False))
+    rollout = env.rollout(8, policy=agent.collector_policy, break_when_any_done=False)
+    batch = agent.process_batch(rollout)
     env.close()
     batch.set(("next", "terminated"), torch.zeros_like(batch.get(("next", "terminated"))))
     batch.get(("next", "terminated"))[3] = True
@@ -37,12 +43,12 @@ def vdn_batch(tmp_path_factory):
 
 def test_vdn_and_qmix_use_double_q_targets_by_default(vdn_batch, tmp_path):
     config, agent, _ = vdn_batch
-    assert config.double_dqn and isinstance(agent.loss, DoubleQMixerLoss)
+    assert config.algorithm.double_dqn and isinstance(agent.loss, DoubleQMixerLoss)
     qmix = config.replace(algo="qmix", out=str(tmp_path))
-    env = make_env(qmix)
-    assert isinstance(ValueAgent(qmix, env).loss, DoubleQMixerLoss)
-    assert not isinstance(ValueAgent(qmix.replace(double_dqn=False), env).loss, DoubleQMixerLoss)
-    env.close()
+    for changes, double in (({}, True), ({"double_dqn": False}, False)):
+        qmix_agent, env = _agent(qmix.replace(**changes))
+        assert isinstance(qmix_agent.loss, DoubleQMixerLoss) == double
+        env.close()
 
 
 def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(vdn_batch):

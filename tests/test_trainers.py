@@ -1,4 +1,5 @@
-"""Every algorithm trains for a few hundred frames on the real env; checkpoints and resume."""
+"""Every algorithm trains on the real env and learns what it learned before the algorithms
+became classes (`tests/reference/`); replay options act; checkpoints, resume and the CLI."""
 from __future__ import annotations
 
 import json
@@ -10,72 +11,107 @@ import torch
 
 from conftest import kill_cli_when
 from marl_arm.cli import main as cli_main
-from marl_arm.trainers import ALGORITHMS, TrainConfig, Trainer
+from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.checkpoint import load_checkpoint
 from marl_arm.trainers.metrics import read_metrics
 from marl_arm.trainers.trainer import evaluate_run
+from reference.cases import REFERENCE_CASES, TINY, run_case, tiny_config
 
-TINY = dict(frames=300, frames_per_batch=100, eval_every=200, eval_episodes=2, batch_size=32,
-            updates_per_batch=2, ppo_epochs=1, max_cycles=15, object_set="cube",
-            buffer_size=1000)
-
-
-def tiny(tmp_path, **changes) -> TrainConfig:
-    settings = {**TINY, "out": str(tmp_path / "run"), **changes}
-    return TrainConfig(**settings)
+with open(os.path.join(os.path.dirname(__file__), "reference", "reference_runs.json")) as _f:
+    REFERENCE = json.load(_f)
 
 
-@pytest.mark.parametrize("obs_type", ["state", "pixels"])
-@pytest.mark.parametrize("algo", sorted(ALGORITHMS))
-def test_every_algorithm_trains_and_evaluates(tmp_path, algo, obs_type):
-    model = "mlp" if obs_type == "state" else "cnn"
-    config = tiny(tmp_path, algo=algo, obs_type=obs_type, model=model, image_size=32)
-    final = Trainer(config).run()
-    rows = read_metrics(config.out)
-    train_rows = [r for r in rows if r["kind"] == "train"]
+def tiny(tmp_path, algo: str = "dqn", **changes) -> TrainConfig:
+    return tiny_config({**TINY, "algo": algo, **changes}, str(tmp_path / "run"))
+
+
+def _close(got, want) -> bool:
+    """Equal, floats to a relative 1e-6 (the same arithmetic, summed in another order)."""
+    if isinstance(got, float) and isinstance(want, float):
+        return math.isclose(got, want, rel_tol=1e-6, abs_tol=1e-9)
+    if isinstance(got, (list, tuple)) and isinstance(want, (list, tuple)):
+        return len(got) == len(want) and all(_close(a, b) for a, b in zip(got, want))
+    if isinstance(got, dict) and isinstance(want, dict):
+        return got.keys() == want.keys() and all(_close(got[k], want[k]) for k in got)
+    return got == want
+
+
+@pytest.mark.parametrize("case", sorted(REFERENCE_CASES))
+def test_a_seeded_run_learns_exactly_the_reference_curve(tmp_path, case):
+    """Same seed and config: the same losses, epsilons, evaluations and final weights as the
+    run recorded before the restructuring (`tests/reference/record.py`)."""
+    out = str(tmp_path / "run")
+    got = run_case(REFERENCE_CASES[case], out)
+    want = REFERENCE[case]
+    train_rows = [r for r in got["rows"] if r["kind"] == "train"]
     assert [r["frames"] for r in train_rows] == [100, 200, 300]
-    assert all(math.isfinite(r["loss"]) for r in train_rows[1:])
-    assert [r["frames"] for r in rows if r["kind"] == "eval"] == [200, 300]
-    assert 0.0 <= final["success_rate"] <= 1.0 and final["episodes"] == 2
+    assert [r["frames"] for r in got["rows"] if r["kind"] == "eval"] == [200, 300]
+    for row, reference in zip(got["rows"], want["rows"]):
+        assert _close(row, reference), (row, reference)
+    assert len(got["rows"]) == len(want["rows"])
+    assert _close(got["weights"], want["weights"])
     for name in ("config.json", "checkpoint.pt", "final_eval.json"):
-        assert os.path.exists(os.path.join(config.out, name))
-    assert os.listdir(os.path.join(config.out, "tensorboard"))
+        assert os.path.exists(os.path.join(out, name))
+    assert os.listdir(os.path.join(out, "tensorboard"))
 
 
-@pytest.mark.parametrize("algo", ["ppo", "mappo"])
-def test_continuous_policy_gradient(tmp_path, algo):
-    Trainer(tiny(tmp_path, algo=algo, continuous=True)).run()
+def test_prioritized_replay_updates_the_priorities(tmp_path):
+    trainer = Trainer(tiny(tmp_path, prioritized=True, frames=100, eval_every=100))
+    trainer.run()
+    stored = len(trainer.buffer)
+    priorities = trainer.buffer.sampler._sum_tree[torch.arange(stored)]
+    assert stored == 100 and torch.as_tensor(priorities).unique().numel() > 10
 
 
-@pytest.mark.parametrize("changes", [dict(replay=False), dict(prioritized=True),
-                                     dict(prefetch=2), dict(memmap=True),
-                                     dict(share_params=False, algo="vdn"),
-                                     dict(target_update_period=3, huber=False)])
-def test_replay_and_parameter_options(tmp_path, changes):
-    final = Trainer(tiny(tmp_path, **{"algo": "dqn", **changes})).run()
-    assert final["episodes"] == 2
+def test_a_memmap_buffer_lives_in_files_that_read_back(tmp_path):
+    trainer = Trainer(tiny(tmp_path, memmap=True, frames=100, eval_every=100))
+    trainer.run()
+    observation = trainer.buffer.storage._storage.get("observation")
+    assert observation.filename.startswith(os.path.join(trainer.config.out, "replay"))
+    on_disk = torch.from_file(observation.filename, size=observation.numel(),
+                              dtype=observation.dtype).reshape(observation.shape)
+    assert torch.equal(on_disk[:100], trainer.buffer[:100]["observation"])
 
 
-def test_two_collector_workers(tmp_path):
-    config = tiny(tmp_path, algo="iql", workers=2, frames=400, frames_per_batch=200)
-    Trainer(config).run()
-    assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
+def test_prefetch_samples_ahead_in_threads(tmp_path):
+    trainer = Trainer(tiny(tmp_path, prefetch=2, frames=100, eval_every=100))
+    trainer.run()
+    assert trainer.buffer._prefetch_cap == 2 and len(trainer.buffer._prefetch_queue) > 0
+
+
+@pytest.mark.parametrize("updates,copied", [(2, False), (3, True)])
+def test_a_hard_target_copy_happens_every_period(tmp_path, updates, copied):
+    """With a copy every 3 updates the target equals the online network after 3 updates and
+    differs from it after 2."""
+    config = tiny(tmp_path, target_update_period=3, updates_per_batch=updates, frames=100,
+                  eval_every=100)
+    trainer = Trainer(config)
+    trainer.run()
+    loss = trainer.agent.loss
+    online = loss.value_network_params.flatten_keys()
+    target = loss.target_value_network_params.flatten_keys()
+    same = all(torch.equal(online[k], target[k]) for k in online.keys())
+    assert trainer.counters["updates"] == updates and same == copied
 
 
 def _train_until_killed(config: TrainConfig) -> None:
     """Run `marl-arm train` for `config` in a child process and SIGKILL it after a checkpoint."""
-    options = [f"--{k.replace('_', '-')}={v}" for k, v in config.to_dict().items()
-               if not isinstance(v, bool)]
-    options += [f"--{'' if v else 'no-'}{k.replace('_', '-')}" for k, v in
-                config.to_dict().items() if isinstance(v, bool)]
-    kill_cli_when(["train", *options], os.path.join(config.out, "checkpoint.pt"))
+    kill_cli_when(["train", *_cli_options(config)], os.path.join(config.out, "checkpoint.pt"))
+
+
+def _cli_options(config: TrainConfig) -> list[str]:
+    options = config.to_options()
+    flags = [f"--{k.replace('_', '-')}={v}" for k, v in options.items()
+             if not isinstance(v, bool)]
+    return flags + [f"--{'' if v else 'no-'}{k.replace('_', '-')}" for k, v in options.items()
+                    if isinstance(v, bool)]
 
 
 @pytest.mark.parametrize("algo", ["dqn", "vdn"])
 def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo):
     """Killed after a checkpoint and resumed, a run learns exactly what the uninterrupted one
     does: same counters, same losses, same evaluations, same weights."""
-    whole = tiny(tmp_path, algo=algo, frames=400, out=str(tmp_path / "whole"))
+    whole = tiny(tmp_path, algo=algo, frames=400).replace(out=str(tmp_path / "whole"))
     Trainer(whole).run()
     part = whole.replace(out=str(tmp_path / "part"))
     _train_until_killed(part)
@@ -100,14 +136,14 @@ def test_a_replay_buffer_too_big_for_memory_is_refused(tmp_path):
 
 
 def test_a_run_directory_is_not_overwritten(tmp_path):
-    config = tiny(tmp_path, algo="dqn", frames=100, eval_every=100)
+    config = tiny(tmp_path, frames=100, eval_every=100)
     Trainer(config).run()
     with pytest.raises(ValueError, match="resume"):
         Trainer(config)
 
 
 def test_resume_refuses_a_changed_config(tmp_path):
-    config = tiny(tmp_path, algo="dqn", frames=100, eval_every=100)
+    config = tiny(tmp_path, frames=100, eval_every=100)
     Trainer(config).run()
     with pytest.raises(ValueError, match="lr"):
         Trainer(config.replace(lr=0.1), resume=True)
@@ -121,18 +157,36 @@ def test_resume_refuses_a_changed_config(tmp_path):
     (dict(num_joints=9), "num_joints"), (dict(frames_per_batch=500, frames=100), "exceeds"),
     (dict(frames=100_000, eval_every=50, frames_per_batch=50), "segments"),
     (dict(obs_type="pixels", model="cnn", image_size=16), "image_size"),
+    (dict(algo="dqn", ppo_epochs=2), "ppo_epochs is not an option of 'dqn'"),
+    (dict(algo="ppo", buffer_size=10), "buffer_size is not an option of 'ppo'"),
+    (dict(algo="dqn", share_params=False), "share_params is not an option of 'dqn'"),
+    (dict(algo="vdn", mixing_embed_dim=8), "mixing_embed_dim is not an option of 'vdn'"),
+    (dict(epochs=3), "epochs is not a training option"),
+    (dict(algo="qmix", eps_fraction=0.0), "eps_fraction"),
 ])
 def test_bad_config_is_refused(changes, match):
     with pytest.raises(ValueError, match=match):
-        TrainConfig(**changes)
+        TrainConfig.from_options(**changes)
 
 
-def test_cli_refuses_bad_values_before_any_work(tmp_path, capsys):
+def test_the_config_round_trips_through_its_dict_and_options():
+    config = TrainConfig.from_options(algo="qmix", obs_type="pixels", model="cnn",
+                                      mixing_embed_dim=16, lr=1e-3, max_cycles=30)
+    assert config.env.max_cycles == 30 and config.algorithm.mixing_embed_dim == 16
+    assert TrainConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    assert TrainConfig.from_options(**config.to_options()) == config
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["--algo", "dqn", "--lr", "-1"], "lr"),
+    (["--algo", "dqn", "--ppo-epochs", "2"], "ppo_epochs is not an option of 'dqn'"),
+])
+def test_cli_refuses_bad_values_before_any_work(tmp_path, capsys, argv, match):
     out = tmp_path / "never"
     with pytest.raises(SystemExit) as exit_info:
-        cli_main(["train", "--algo", "dqn", "--lr", "-1", "--out", str(out)])
+        cli_main(["train", *argv, "--out", str(out)])
     assert exit_info.value.code == 2
-    assert "lr" in capsys.readouterr().err
+    assert match in capsys.readouterr().err
     assert not out.exists()
 
 
@@ -140,10 +194,18 @@ def test_cli_train_then_eval(tmp_path, capsys):
     out = str(tmp_path / "cli")
     cli_main(["train", "--algo", "iql", "--frames", "200", "--frames-per-batch", "100",
               "--eval-every", "200", "--eval-episodes", "2", "--max-cycles", "10", "--out", out])
-    assert json.load(open(os.path.join(out, "config.json")))["algo"] == "iql"
+    saved = json.load(open(os.path.join(out, "config.json")))
+    assert saved["algo"] == "iql" and saved["env"]["max_cycles"] == 10
+    assert saved["algorithm"]["share_params"] is True
     cli_main(["eval", out, "--episodes", "3"])
     assert "over 3 episodes from seed 1000000" in capsys.readouterr().out
     assert evaluate_run(out, 2)["episodes"] == 2
+
+
+def test_two_collector_workers(tmp_path):
+    config = tiny(tmp_path, algo="iql", workers=2, frames=400, frames_per_batch=200)
+    Trainer(config).run()
+    assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
 
 
 def test_state_standardisation_keeps_held_joints_and_far_reaches_in_range():

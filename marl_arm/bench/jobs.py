@@ -58,7 +58,7 @@ def _train(job: dict) -> dict:
     from marl_arm.trainers.metrics import read_metrics
     from marl_arm.trainers.trainer import evaluate_agent
 
-    config = TrainConfig(**{**job["train"], "out": job["run_dir"]})
+    config = TrainConfig.from_options(**job["train"], out=job["run_dir"])
     trainer = Trainer(config, resume=True)
     trainer.run()
     final = evaluate_agent(trainer.agent, config, job["final_episodes"], trainer.eval_env)

@@ -28,6 +28,7 @@ from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
 from marl_arm.locks import DirectoryBusy, claim
 from marl_arm.provenance import provenance
+from marl_arm.trainers.config import shared_options_for
 
 EVAL_SEED = 1_000_000
 BASELINES = ("random", "preset", "scripted")
@@ -71,7 +72,8 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> lis
             name = f"{_slug(spec.label)}-seed{seed}"
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
                          "seed": seed, "columns": spec.columns, "paper": spec.paper,
-                         "train": {**budget.train, **spec.train, "seed": seed,
+                         "train": {**shared_options_for(spec.train["algo"], budget.train),
+                                   **spec.train, "seed": seed,
                                    "eval_seed": EVAL_SEED},
                          "final_episodes": budget.final_episodes,
                          "run_dir": os.path.join(runs_dir, name)})

@@ -10,11 +10,15 @@ policy's reach into 6-15 (measured on a DQN run that collapsed from 90% to 0% su
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import torch
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
-from marl_arm.trainers.config import TrainConfig
+
+if TYPE_CHECKING:
+    from marl_arm.trainers.config import TrainConfig
 
 ROLLOUT_STEPS = 600
 STD_FLOOR = 0.05
@@ -23,7 +27,7 @@ STD_FLOOR = 0.05
 def state_statistics(config: TrainConfig) -> tuple[torch.Tensor, torch.Tensor]:
     """(mean, std) of `state()` over `ROLLOUT_STEPS` random steps, seeded by `config.seed`;
     std floored at `STD_FLOOR`. Shapes (state_size,), float32."""
-    env = ArmGraspEnv(**{**config.env_kwargs(), "obs_type": "state"})
+    env = ArmGraspEnv(**vars(config.env.replace(obs_type="state")))
     rng = np.random.default_rng(config.seed)
     env.reset(seed=config.seed)
     states = []
@@ -49,9 +53,9 @@ def observation_statistics(state_stats: tuple | None, config: TrainConfig) -> tu
     The single-agent faces observe `state()`; a joint-as-agent observes `state()` and its one-hot
     id, given 0 +- 1.
     """
-    if state_stats is None or config.obs_type != "state":
+    if state_stats is None or config.env.obs_type != "state":
         return None
-    if config.spec.face != "joint":
+    if config.face != "joint":
         return state_stats
-    mean, std, num_joints = *state_stats, config.num_joints
+    mean, std, num_joints = *state_stats, config.env.num_joints
     return torch.cat([mean, torch.zeros(num_joints)]), torch.cat([std, torch.ones(num_joints)])

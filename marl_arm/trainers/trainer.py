@@ -21,15 +21,13 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
-from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, PrioritizedSampler, RandomSampler,
-                          TensorDictReplayBuffer)
 from tqdm import tqdm
 
 from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
-from marl_arm.envs.observations import state_size
 from marl_arm.evaluation import evaluate_policy
 from marl_arm.locks import claim
+from marl_arm.trainers.algorithms import Algorithm
 from marl_arm.trainers.checkpoint import (
     PREVIOUS_NAME,
     CheckpointError,
@@ -41,27 +39,31 @@ from marl_arm.trainers.checkpoint import (
     set_rng_state,
 )
 from marl_arm.trainers.config import TrainConfig
-from marl_arm.trainers.env_factory import make_env
-from marl_arm.trainers.learned_policy import LearnedPolicy
+from marl_arm.trainers.faces import LearnedPolicy, make_env
 from marl_arm.trainers.metrics import MetricsLog
 from marl_arm.trainers.normalization import state_statistics
-from marl_arm.trainers.policy_gradient import PolicyAgent
-from marl_arm.trainers.value_based import ValueAgent
 
 
-def build_agent(config: TrainConfig):
-    """The agent of `config.algo`, its specs read from a probe env.
+def build_agent(config: TrainConfig) -> Algorithm:
+    """The `Algorithm` of `config.algo`, its specs read from a probe env.
 
-    The state statistics come from a seeded random rollout (state observations, and the
-    centralised critic's `state()`); they are buffers of the networks, so checkpoints keep them.
+    The state statistics come from a seeded random rollout (for state observations, and for an
+    algorithm that reads `state()`); they are buffers of the networks, so checkpoints keep them.
     """
-    env = make_env(config)
-    needs_state = config.obs_type == "state" or config.spec.centralised_critic
-    stats = state_statistics(config) if needs_state else None
-    agent = (ValueAgent if config.spec.family == "value" else PolicyAgent)(config, env, stats)
+    algorithm_class = config.algorithm_class
+    env = make_env(config.face, config.env, training_seed(config, 0))
+    needs_stats = config.env.obs_type == "state" or algorithm_class.needs_state
+    stats = state_statistics(config) if needs_stats else None
+    agent = algorithm_class(config, env, stats)
     env.close()
     agent.loss.to(config.device)
     return agent
+
+
+def training_seed(config: TrainConfig, worker: int) -> int:
+    """The seed of training env `worker`: `seed * 1000 + worker`, below every evaluation seed
+    (`TrainConfig` keeps training seeds under 1,000,000 and evaluation seeds above)."""
+    return config.seed * 1000 + worker
 
 
 def _seed_everything(seed: int) -> None:
@@ -87,7 +89,7 @@ class Trainer:
         _seed_everything(config.seed)
         self.agent = build_agent(config)
         self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)
-        self.buffer = self._make_buffer()
+        self.buffer = self.agent.buffer
         self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0, "segments": 0,
                          "next_eval": config.eval_every, "wall_s": 0.0}
         if resume and has_checkpoint(config.out):
@@ -99,48 +101,17 @@ class Trainer:
         write_json_atomic(os.path.join(config.out, "config.json"), config.to_dict())
         self.metrics = MetricsLog(config.out)
         self.metrics.truncate_after(self.counters["frames"])
-        self.eval_env = ArmGraspEnv(**config.env_kwargs())
+        self.eval_env = ArmGraspEnv(**vars(config.env))
         self.keys = self.agent.keys
         self.last_eval: dict | None = None
 
     # -- pieces -------------------------------------------------------------------------
-    def _make_buffer(self) -> TensorDictReplayBuffer | None:
-        config = self.config
-        if config.spec.family != "value" or not config.replay:
-            return None
-        self._check_buffer_fits()
-        storage_class = LazyMemmapStorage if config.memmap else LazyTensorStorage
-        storage = storage_class(config.buffer_size)
-        sampler = (PrioritizedSampler(config.buffer_size, alpha=0.6, beta=0.4)
-                   if config.prioritized else RandomSampler())
-        return TensorDictReplayBuffer(storage=storage, sampler=sampler,
-                                      batch_size=config.batch_size,
-                                      prefetch=config.prefetch or None,
-                                      priority_key="td_error")
-
-    def _check_buffer_fits(self) -> None:
-        """Refuse a replay buffer that would not fit in memory (or on disk, with memmap)."""
-        import psutil
-
-        config = self.config
-        agents = config.num_joints if config.spec.face == "joint" else 1
-        if config.obs_type == "pixels":
-            observation_bytes = config.image_size ** 2 * 3
-        else:
-            observation_bytes = 4 * (state_size(1) + config.num_joints)
-        per_frame = 2 * agents * observation_bytes  # observation and next observation
-        needed = per_frame * config.buffer_size
-        room = (psutil.disk_usage(config.out if os.path.exists(config.out) else ".").free
-                if config.memmap else psutil.virtual_memory().available)
-        if needed > 0.8 * room:
-            raise ValueError(f"buffer_size {config.buffer_size} needs about {needed / 2**30:.1f} "
-                             f"GiB for observations, more than the {room / 2**30:.1f} GiB free; "
-                             f"lower --buffer-size" + ("" if config.memmap else " or use --memmap"))
-
     def _make_collector(self):
         config = self.config
         offset = self.counters["segments"] * config.workers
-        env_fns = [functools.partial(make_env, config, offset + w) for w in range(config.workers)]
+        env_fns = [functools.partial(make_env, config.face, config.env,
+                                     training_seed(config, offset + w))
+                   for w in range(config.workers)]
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
                   "policy_device": config.device, "storing_device": "cpu"}
         if config.workers == 1:
@@ -150,26 +121,8 @@ class Trainer:
 
     # -- learning -----------------------------------------------------------------------
     def _learn(self, batch: TensorDictBase) -> dict:
-        data = self.agent.prepare(batch).reshape(-1)
-        config, losses = self.config, []
-        if config.spec.family == "policy":
-            for _ in range(config.ppo_epochs):
-                for index in torch.randperm(len(data)).split(config.batch_size):
-                    losses.append(self.agent.update(data[index].to(config.device),
-                                                    self.optimizer)["loss"])
-        elif self.buffer is not None:
-            self.buffer.extend(data)
-            if len(self.buffer) >= config.batch_size:
-                for _ in range(config.updates_per_batch):
-                    minibatch = self.buffer.sample().to(config.device)
-                    losses.append(self.agent.update(minibatch, self.optimizer)["loss"])
-                    if config.prioritized:
-                        self.buffer.update_tensordict_priority(minibatch)
-        else:
-            for _ in range(config.updates_per_batch):
-                index = torch.randint(len(data), (config.batch_size,))
-                losses.append(self.agent.update(data[index].to(config.device),
-                                                self.optimizer)["loss"])
+        data = self.agent.process_batch(batch).reshape(-1)
+        losses = self.agent.learn(data, self.optimizer)
         self.counters["updates"] += len(losses)
         return {"loss": float(np.mean(losses)) if losses else float("nan")}
 
@@ -289,7 +242,7 @@ def load_trained(run_dir: str):
         older = os.path.join(run_dir, PREVIOUS_NAME)
         hint = f"; the older one may be readable: {older}" if os.path.isfile(older) else ""
         raise CheckpointError(f"{error}{hint}") from None
-    config = TrainConfig(**payload["config"])
+    config = TrainConfig.from_dict(payload["config"])
     agent = build_agent(config)
     for name, module in agent.modules().items():
         module.load_state_dict(payload["modules"][name])
@@ -303,8 +256,8 @@ def evaluate_agent(agent, config: TrainConfig, episodes: int,
     from `config.eval_seed`."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
-    env = env if env is not None else ArmGraspEnv(**config.env_kwargs())
-    policy = LearnedPolicy(agent.policy, agent.keys, config)
+    env = env if env is not None else ArmGraspEnv(**vars(config.env))
+    policy = LearnedPolicy(agent.policy, agent.keys, config.face)
     stats = evaluate_policy(policy, env, range(config.eval_seed, config.eval_seed + episodes))
     return {**stats.summary(), "policy_ms_per_step": policy.median_forward_ms()}
 

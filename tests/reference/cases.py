@@ -50,12 +50,22 @@ def comparable_rows(rows: list[dict]) -> list[dict]:
              for k, v in row.items() if k not in drop} for row in rows]
 
 
+def tiny_config(flat: dict, out: str):
+    """The `TrainConfig` of `flat`, without the options its algorithm does not have (`TINY`
+    sets both families' options; before algorithms owned their options, each ignored the
+    other family's)."""
+    from marl_arm.trainers import TrainConfig
+    from marl_arm.trainers.config import shared_options_for
+
+    return TrainConfig.from_options(**shared_options_for(flat["algo"], flat), out=out)
+
+
 def run_case(flat: dict, out: str) -> dict:
     """Train `flat` into `out`; its comparable metrics rows and final-weights fingerprint."""
-    from marl_arm.trainers import TrainConfig, Trainer
+    from marl_arm.trainers import Trainer
     from marl_arm.trainers.metrics import read_metrics
 
-    trainer = Trainer(TrainConfig(**flat, out=out))
+    trainer = Trainer(tiny_config(flat, out))
     trainer.run()
     modules = {k: m.state_dict() for k, m in trainer.agent.modules().items()}
     return {"rows": comparable_rows(read_metrics(out)), "weights": weights_fingerprint(modules)}

@@ -1,0 +1,110 @@
+"""What every algorithm is to the training loop: a config of its own fields and an `Algorithm`.
+
+The loop in `marl_arm.trainers.trainer` never asks which algorithm it runs. It builds the
+algorithm's parts once (`Algorithm(config, env, state_stats)`), collects with
+`collector_policy`, hands every collected batch to `learn`, evaluates `policy`, and checkpoints
+`modules()` and `buffer`. An algorithm says what it is through class attributes (its face of the
+env, on- or off-policy, continuous actions, whether it reads `state()`) and owns the rest: its
+networks, loss, exploration, replay buffer and batch hooks.
+
+Adding one is one module defining an `AlgorithmConfig` subclass (only its own fields, each with
+`help`) and an `Algorithm` subclass, plus one entry in `marl_arm.trainers.algorithms.ALGORITHMS`.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
+
+import torch
+from tensordict import TensorDictBase
+
+if TYPE_CHECKING:
+    from torchrl.data import ReplayBuffer
+    from torchrl.envs import EnvBase
+
+    from marl_arm.trainers.config import TrainConfig
+
+FACES = ("single", "vector", "joint")  # Discrete(n**m), MultiDiscrete([n]*m) or Box, per joint
+
+
+def option(default, help: str):
+    """A config field with its `--help` line."""
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass(frozen=True)
+class AlgorithmConfig:
+    """The fields one algorithm (or family) adds to the training config; subclasses declare
+    them with `option(default, help)` and validate them in `__post_init__`."""
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+class Algorithm:
+    """The parts of one algorithm, built for one training config and one probe env.
+
+    Class attributes (the algorithm's capabilities):
+        name: what users type (`--algo`).
+        config_class: its `AlgorithmConfig` subclass.
+        face: the env view it trains on, one of `FACES`.
+        on_policy: learns from the freshest batch only (no replay buffer).
+        supports_continuous: can act on `continuous=True` envs (`Box` actions).
+        needs_state: reads the global `state()` (a centralised critic or a mixer); the state
+            statistics are then computed for it even on pixels.
+
+    Attributes set by `__init__`:
+        keys: the env view's `EnvKeys`.
+        policy: deterministic `TensorDictModule` (observation -> action); what evaluation runs.
+        collector_policy: what collection runs (with exploration).
+        loss: the TorchRL loss module; it owns every trained parameter.
+        buffer: the replay buffer, or None.
+    """
+
+    name: ClassVar[str]
+    config_class: ClassVar[type[AlgorithmConfig]]
+    face: ClassVar[str]
+    on_policy: ClassVar[bool]
+    supports_continuous: ClassVar[bool] = False
+    needs_state: ClassVar[bool] = False
+
+    def __init__(self, config: TrainConfig, env: EnvBase, state_stats: tuple | None):
+        self.config = config
+        self.buffer: ReplayBuffer | None = None
+
+    def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
+        """Prepare a collected batch, shape [workers, frames] or [frames], before learning."""
+        return batch
+
+    def learn(self, batch: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
+        """Learn from one processed, flattened batch; returns the loss of every update."""
+        raise NotImplementedError
+
+    def after_batch(self, frames: int) -> dict:
+        """Step schedules by the `frames` just collected; returns values to log."""
+        return {}
+
+    def modules(self) -> dict[str, torch.nn.Module]:
+        """Every module whose state a checkpoint keeps, by name."""
+        return {"loss": self.loss}
+
+    @classmethod
+    def check(cls, config: TrainConfig) -> None:
+        """Refuse a training config this algorithm cannot run (`ValueError` naming why)."""
+        if config.env.continuous and not cls.supports_continuous:
+            raise ValueError(f"continuous actions need an algorithm that supports them, not "
+                             f"{cls.name!r}")
+
+
+def check_positive_int(name: str, value) -> None:
+    """Refuse anything but an int >= 1, naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+
+
+def check_unit_interval(name: str, value, allow_zero: bool = False) -> None:
+    """Refuse `value` outside (0, 1] (or [0, 1] with `allow_zero`), naming `name`."""
+    if not (0.0 <= value <= 1.0) or (value == 0.0 and not allow_zero):
+        interval = "[0, 1]" if allow_zero else "(0, 1]"
+        raise ValueError(f"{name} must be in {interval}, got {value}")

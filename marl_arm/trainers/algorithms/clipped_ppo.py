@@ -1,0 +1,179 @@
+"""The PPO family (`ppo`, `ippo`, `mappo`): what its members share.
+
+TorchRL's `ClipPPOLoss` with GAE, computed over each whole collected batch before it is split
+into minibatches for `epochs` passes. The vector face's `MultiDiscrete` action is one
+categorical per joint (their log-probabilities summed); continuous actions use a `TanhNormal`.
+Members supply the critic (`make_critic`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import NormalParamExtractor, TensorDictModule
+from torch import nn
+from torchrl.envs import EnvBase
+from torchrl.modules import ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.objectives import ClipPPOLoss, ValueEstimators
+
+from marl_arm.models import JointNetwork, SingleNetwork
+from marl_arm.trainers.algorithms.base import (
+    Algorithm,
+    AlgorithmConfig,
+    check_positive_int,
+    check_unit_interval,
+    option,
+)
+from marl_arm.trainers.faces import GROUP, EnvKeys
+from marl_arm.trainers.normalization import observation_statistics
+
+GRADIENT_CLIP_NORM = 1.0
+
+
+@dataclass(frozen=True)
+class PPOConfig(AlgorithmConfig):
+    """The options of every PPO learner."""
+
+    ppo_epochs: int = option(4, "passes over each collected batch")
+    clip_epsilon: float = option(0.2, "clipping of the probability ratio")
+    entropy_coef: float = option(0.01, "entropy bonus")
+    gae_lambda: float = option(0.95, "GAE lambda")
+
+    def __post_init__(self):
+        check_positive_int("ppo_epochs", self.ppo_epochs)
+        check_unit_interval("clip_epsilon", self.clip_epsilon)
+        check_unit_interval("entropy_coef", self.entropy_coef, allow_zero=True)
+        check_unit_interval("gae_lambda", self.gae_lambda)
+
+
+@dataclass(frozen=True)
+class JointPPOConfig(PPOConfig):
+    """A PPO learner with one agent per joint."""
+
+    share_params: bool = option(True, "one network for all joints (told apart by their ids)")
+
+
+class FactoredCategorical(torch.distributions.Independent):
+    """Independent categoricals over the last-but-one dimension: logits (..., m, n) -> (..., m)."""
+
+    def __init__(self, logits: torch.Tensor):
+        super().__init__(torch.distributions.Categorical(logits=logits), 1)
+
+    @property
+    def mode(self) -> torch.Tensor:
+        return self.base_dist.logits.argmax(-1)
+
+    @property
+    def deterministic_sample(self) -> torch.Tensor:
+        return self.mode
+
+
+class _Reshape(nn.Module):
+    def __init__(self, net: nn.Module, shape: tuple[int, ...]):
+        super().__init__()
+        self.net, self.shape = net, shape
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        out = self.net(x)
+        return out.reshape(*out.shape[:-1], *self.shape)
+
+
+class ClippedPPO(Algorithm):
+    """The shared parts of a PPO learner; members define `name`, `face`, `config_class` and
+    `make_critic`.
+
+    Attributes (besides `Algorithm`'s):
+        value_key: where the critic writes its value, `[*B, 1]` (or `[*B, m, 1]` per joint).
+        state_stats: (mean, std) of `state()`, or None.
+    """
+
+    on_policy = True
+    supports_continuous = True
+
+    def __init__(self, config, env: EnvBase, state_stats: tuple | None):
+        super().__init__(config, env, state_stats)
+        self.keys, self.state_stats = EnvKeys.of(env), state_stats
+        joint = self.face == "joint"
+        prefix = (GROUP,) if joint else ()
+        self.policy = self._make_actor(env, observation_statistics(state_stats, config))
+        self.collector_policy = self.policy
+        self.value_key = prefix + ("state_value",)
+        critic = self.make_critic(env, observation_statistics(state_stats, config))
+        options = config.algorithm
+        self.loss = ClipPPOLoss(self.policy, critic, clip_epsilon=options.clip_epsilon,
+                                entropy_coeff=options.entropy_coef, normalize_advantage=True,
+                                normalize_advantage_exclude_dims=(-2,) if joint else ())
+        self.loss.set_keys(action=self.keys.action, reward=self.keys.reward,
+                           done=self.keys.done, terminated=self.keys.terminated,
+                           value=self.value_key, advantage=prefix + ("advantage",),
+                           value_target=prefix + ("value_target",),
+                           sample_log_prob=self.keys.action[:-1] + ("action_log_prob",)
+                           if joint else "action_log_prob")
+        self.loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma,
+                                       lmbda=options.gae_lambda)
+
+    def agent_observation_shape(self, env: EnvBase) -> tuple[int, ...]:
+        """One agent's observation shape (the whole observation on the single-agent faces)."""
+        shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
+        return shape[1:] if self.face == "joint" else shape
+
+    def network(self, env: EnvBase, outputs: int, input_stats) -> nn.Module:
+        """The face's network with `outputs` per agent: (..., outputs) or (..., m, outputs)."""
+        config, obs_shape = self.config, self.agent_observation_shape(env)
+        if self.face == "joint":
+            return JointNetwork(config.model, obs_shape, outputs, config.env.num_joints,
+                                config.algorithm.share_params, True, input_stats)
+        return SingleNetwork(config.model, obs_shape, outputs, input_stats)
+
+    def _make_actor(self, env: EnvBase, input_stats) -> ProbabilisticActor:
+        joint, m = self.face == "joint", self.config.env.num_joints
+        prefix = (GROUP,) if joint else ()
+        per_agent = 1 if joint else m
+        n = env.full_action_spec_unbatched[self.keys.action].space.n \
+            if not self.config.env.continuous else None
+        if self.config.env.continuous:
+            outputs, out_keys = 2 * per_agent, [prefix + ("loc",), prefix + ("scale",)]
+            body = nn.Sequential(self.network(env, outputs, input_stats), NormalParamExtractor())
+            distribution, kwargs = TanhNormal, {"low": -1.0, "high": 1.0}
+            in_keys = out_keys
+        else:
+            out_keys = [prefix + ("logits",)]
+            body = self.network(env, per_agent * n, input_stats)
+            body = body if joint else _Reshape(body, (m, n))
+            distribution = torch.distributions.Categorical if joint else FactoredCategorical
+            kwargs, in_keys = {}, {"logits": out_keys[0]}
+        return ProbabilisticActor(
+            TensorDictModule(body, in_keys=[self.keys.observation], out_keys=out_keys),
+            in_keys=in_keys, out_keys=[self.keys.action], spec=env.full_action_spec_unbatched,
+            distribution_class=distribution, distribution_kwargs=kwargs, return_log_prob=True)
+
+    def make_critic(self, env: EnvBase, input_stats) -> ValueOperator:
+        """The critic: by default the actor's kind of network on the agent's observation."""
+        return ValueOperator(self.network(env, 1, input_stats),
+                             in_keys=[self.keys.observation], out_keys=[self.value_key])
+
+    def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
+        """Advantages and value targets of the whole batch (GAE), before it is split."""
+        with torch.no_grad():
+            self.loss.value_estimator(batch, params=self.loss.critic_network_params,
+                                      target_params=self.loss.target_critic_network_params)
+        return batch
+
+    def learn(self, data: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
+        """`ppo_epochs` passes over `data` in shuffled minibatches of `batch_size`."""
+        config, losses = self.config, []
+        for _ in range(config.algorithm.ppo_epochs):
+            for index in torch.randperm(len(data)).split(config.batch_size):
+                losses.append(self.update(data[index].to(config.device), optimizer))
+        return losses
+
+    def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer) -> float:
+        """One step of the clipped objective, the critic and the entropy bonus."""
+        losses = self.loss(minibatch)
+        loss = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.loss.parameters(), GRADIENT_CLIP_NORM)
+        optimizer.step()
+        return float(loss.detach())

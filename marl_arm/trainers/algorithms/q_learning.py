@@ -1,0 +1,218 @@
+"""The Q-learning family (`dqn`, `iql`, `vdn`, `qmix`): what its members share.
+
+A Q-network (one for the whole arm, or per joint), TorchRL's `QValueModule` for the greedy
+action and `EGreedyModule` for exploration, a replay buffer (or the freshest batch only), and
+`SoftUpdate` or `HardUpdate` target networks. Each member supplies its loss (`make_loss`).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torchrl.data import (
+    LazyMemmapStorage,
+    LazyTensorStorage,
+    PrioritizedSampler,
+    RandomSampler,
+    TensorDictReplayBuffer,
+)
+from torchrl.envs import EnvBase
+from torchrl.modules import EGreedyModule, QValueModule
+from torchrl.objectives import HardUpdate, SoftUpdate, ValueEstimators
+
+from marl_arm.envs.observations import state_size
+from marl_arm.models import JointNetwork, SingleNetwork
+from marl_arm.trainers.algorithms.base import (
+    Algorithm,
+    AlgorithmConfig,
+    check_positive_int,
+    check_unit_interval,
+    option,
+)
+from marl_arm.trainers.faces import GROUP, EnvKeys
+from marl_arm.trainers.normalization import observation_statistics
+
+GRADIENT_CLIP_NORM = 10.0
+REPLAY_DIR = "replay"  # a memmap buffer's files, inside the run directory
+
+
+@dataclass(frozen=True)
+class QLearningConfig(AlgorithmConfig):
+    """The options of every Q-learner."""
+
+    replay: bool = option(True, "learn from a replay buffer (off: the freshest batch only)")
+    prioritized: bool = option(False, "prioritized replay")
+    buffer_size: int = option(100_000, "replay capacity, transitions")
+    memmap: bool = option(False, "keep the replay buffer in memory-mapped files")
+    prefetch: int = option(0, "replay sampling threads (0: sample in the learner)")
+    updates_per_batch: int = option(25, "gradient steps per collected batch")
+    double_dqn: bool = option(True, "double Q-learning targets")
+    tau: float = option(0.005, "soft target-network update rate")
+    target_update_period: int = option(250, "hard target-network copy every N updates "
+                                            "(0: soft)")
+    huber: bool = option(True, "Huber (smooth L1) TD loss instead of squared error")
+    eps_start: float = option(1.0, "initial epsilon of epsilon-greedy")
+    eps_end: float = option(0.05, "final epsilon")
+    eps_fraction: float = option(0.3, "share of frames over which epsilon anneals")
+
+    def __post_init__(self):
+        for name in ("buffer_size", "updates_per_batch"):
+            check_positive_int(name, getattr(self, name))
+        if isinstance(self.target_update_period, bool) or self.target_update_period < 0:
+            raise ValueError(f"target_update_period must be >= 0, got "
+                             f"{self.target_update_period}")
+        if self.prefetch < 0:
+            raise ValueError(f"prefetch must be >= 0, got {self.prefetch}")
+        check_unit_interval("tau", self.tau)
+        check_unit_interval("eps_start", self.eps_start, allow_zero=True)
+        check_unit_interval("eps_end", self.eps_end, allow_zero=True)
+        check_unit_interval("eps_fraction", self.eps_fraction)
+
+
+@dataclass(frozen=True)
+class JointQLearningConfig(QLearningConfig):
+    """A Q-learner with one agent per joint."""
+
+    share_params: bool = option(True, "one network for all joints (told apart by their ids)")
+
+
+class QLearning(Algorithm):
+    """The shared parts of a Q-learner; members define `name`, `face`, `config_class` and
+    `make_loss`.
+
+    Attributes (besides `Algorithm`'s):
+        exploration: the `EGreedyModule`, annealed by `after_batch`.
+        target_updater: `HardUpdate` or `SoftUpdate` of the loss's target networks.
+        action_value_key, chosen_value_key: where the Q-values and the chosen one are written.
+    """
+
+    on_policy = False
+
+    def __init__(self, config, env: EnvBase, state_stats: tuple | None):
+        super().__init__(config, env, state_stats)
+        options, self.keys = config.algorithm, EnvKeys.of(env)
+        prefix = (GROUP,) if self.face == "joint" else ()
+        self.action_value_key = prefix + ("action_value",)
+        self.chosen_value_key = prefix + ("chosen_action_value",)
+        q_module = TensorDictModule(self._q_network(env, state_stats),
+                                    in_keys=[self.keys.observation],
+                                    out_keys=[self.action_value_key])
+        value_module = QValueModule(
+            action_value_key=self.action_value_key,
+            out_keys=[self.keys.action, self.action_value_key, self.chosen_value_key],
+            spec=env.full_action_spec_unbatched, action_space=None)
+        self.policy = TensorDictSequential(q_module, value_module)
+        self.exploration = EGreedyModule(
+            env.full_action_spec_unbatched, eps_init=options.eps_start, eps_end=options.eps_end,
+            annealing_num_steps=max(1, int(config.frames * options.eps_fraction)),
+            action_key=self.keys.action)
+        self.collector_policy = TensorDictSequential(self.policy, self.exploration)
+        self.loss = self.make_loss(env)
+        self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
+        if options.target_update_period:
+            self.target_updater = HardUpdate(
+                self.loss, value_network_update_interval=options.target_update_period)
+        else:
+            self.target_updater = SoftUpdate(self.loss, tau=options.tau)
+        self.buffer = self.make_buffer()
+
+    def _q_network(self, env: EnvBase, state_stats: tuple | None) -> torch.nn.Module:
+        """Observation -> Q-values: (..., n) for the whole arm, (..., m, n) per joint."""
+        config = self.config
+        input_stats = observation_statistics(state_stats, config)
+        n_actions = env.full_action_spec_unbatched[self.keys.action].space.n
+        obs_shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
+        if self.face == "joint":
+            return JointNetwork(config.model, obs_shape[1:], n_actions, config.env.num_joints,
+                                config.algorithm.share_params, shared_image=True,
+                                input_stats=input_stats)
+        return SingleNetwork(config.model, obs_shape, n_actions, input_stats)
+
+    @property
+    def loss_function(self) -> str:
+        """The TD loss's distance: "smooth_l1" (Huber) or "l2"."""
+        return "smooth_l1" if self.config.algorithm.huber else "l2"
+
+    def make_loss(self, env: EnvBase):
+        """The TorchRL loss module over `self.policy` (it owns every trained parameter)."""
+        raise NotImplementedError
+
+    # -- the buffer policy ------------------------------------------------------------------
+    def make_buffer(self) -> TensorDictReplayBuffer | None:
+        """The replay buffer of `config.algorithm` (None without replay)."""
+        options = self.config.algorithm
+        if not options.replay:
+            return None
+        self._check_buffer_fits()
+        if options.memmap:  # files in the run directory, not in memory
+            storage = LazyMemmapStorage(options.buffer_size,
+                                        scratch_dir=os.path.join(self.config.out, REPLAY_DIR))
+        else:
+            storage = LazyTensorStorage(options.buffer_size)
+        sampler = (PrioritizedSampler(options.buffer_size, alpha=0.6, beta=0.4)
+                   if options.prioritized else RandomSampler())
+        return TensorDictReplayBuffer(storage=storage,
+                                      sampler=sampler, batch_size=self.config.batch_size,
+                                      prefetch=options.prefetch or None,
+                                      priority_key="td_error")
+
+    def _check_buffer_fits(self) -> None:
+        """Refuse a replay buffer that would not fit in memory (or on disk, with memmap)."""
+        import psutil
+
+        config, options = self.config, self.config.algorithm
+        agents = config.env.num_joints if self.face == "joint" else 1
+        if config.env.obs_type == "pixels":
+            observation_bytes = config.env.image_size ** 2 * 3
+        else:
+            observation_bytes = 4 * (state_size(1) + config.env.num_joints)
+        per_frame = 2 * agents * observation_bytes  # observation and next observation
+        needed = per_frame * options.buffer_size
+        room = (psutil.disk_usage(config.out if os.path.exists(config.out) else ".").free
+                if options.memmap else psutil.virtual_memory().available)
+        if needed > 0.8 * room:
+            raise ValueError(f"buffer_size {options.buffer_size} needs about "
+                             f"{needed / 2**30:.1f} GiB for observations, more than the "
+                             f"{room / 2**30:.1f} GiB free; lower --buffer-size"
+                             + ("" if options.memmap else " or use --memmap"))
+
+    # -- learning ---------------------------------------------------------------------------
+    def learn(self, data: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
+        """`updates_per_batch` steps on minibatches from the buffer (once it holds one) or,
+        without replay, drawn from `data` itself."""
+        config, options, losses = self.config, self.config.algorithm, []
+        if self.buffer is None:
+            for _ in range(options.updates_per_batch):
+                index = torch.randint(len(data), (config.batch_size,))
+                losses.append(self.update(data[index].to(config.device), optimizer))
+            return losses
+        self.buffer.extend(data)
+        if len(self.buffer) < config.batch_size:
+            return losses
+        for _ in range(options.updates_per_batch):
+            minibatch = self.buffer.sample().to(config.device)
+            losses.append(self.update(minibatch, optimizer))
+            if options.prioritized:
+                self.buffer.update_tensordict_priority(minibatch)
+        return losses
+
+    def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer) -> float:
+        """One gradient step on `minibatch` and a target-network step; returns the loss."""
+        loss = self.loss(minibatch)["loss"]
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.loss.parameters(), GRADIENT_CLIP_NORM)
+        optimizer.step()
+        self.target_updater.step()
+        return float(loss.detach())
+
+    def after_batch(self, frames: int) -> dict:
+        """Anneal epsilon by the frames just collected; returns its value."""
+        self.exploration.step(frames)
+        return {"epsilon": float(self.exploration.eps)}
+
+    def modules(self) -> dict:
+        return {"loss": self.loss, "exploration": self.exploration}

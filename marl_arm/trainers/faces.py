@@ -1,0 +1,108 @@
+"""The TorchRL view of the arm-grasp env for each face, and a trained policy acting through it.
+
+| face | TorchRL env | observation the policy reads | action |
+|---|---|---|---|
+| `"single"` | `GymWrapper` | the image, or `state()` | one integer in `0 .. n**m - 1` |
+| `"vector"` | `GymWrapper` | the image, or `state()` | `m` integers (or `m` floats, continuous) |
+| `"joint"` | `PettingZooWrapper(env=...)`, group `"joint"` | `[m, ...]` and `state()` | one each |
+
+Keys are read from the specs by `EnvKeys`, never typed twice. `LearnedPolicy` runs a trained
+TorchRL policy on the `ArmGraspEnv` its face wraps, for seeded evaluation.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.envs import EnvBase, GymWrapper, PettingZooWrapper
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.envs.config import ArmGraspConfig
+from marl_arm.envs.joint_map import decode_single
+from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
+
+GROUP = "joint"
+
+
+def make_env(face: str, env_config: ArmGraspConfig, seed: int) -> EnvBase:
+    """The TorchRL env of `face` over an `ArmGraspEnv` of `env_config`, seeded `seed`."""
+    kwargs = vars(env_config)
+    if face == "joint":
+        raw = ArmGraspEnv(**kwargs)
+        env = PettingZooWrapper(env=raw, group_map={GROUP: list(raw.possible_agents)},
+                                use_mask=False, categorical_actions=True, return_state=True)
+    else:
+        env = GymWrapper(ArmGraspSingleAgentEnv(face, **kwargs),
+                         categorical_action_encoding=True)
+    env.set_seed(seed)
+    return env
+
+
+@dataclass(frozen=True)
+class EnvKeys:
+    """The tensordict keys of one env view."""
+
+    observation: str | tuple
+    action: str | tuple
+    reward: str | tuple
+    done: str | tuple
+    terminated: str | tuple
+    state: str | None
+
+    @classmethod
+    def of(cls, env: EnvBase) -> "EnvKeys":
+        observation = next(k for k in env.observation_spec.keys(True, True)
+                           if (k[-1] if isinstance(k, tuple) else k) in ("observation", "pixels"))
+        group = observation[:-1] if isinstance(observation, tuple) else ()
+        state = "state" if "state" in env.observation_spec.keys() else None
+        return cls(observation, env.action_key, env.reward_key,
+                   group + ("done",) if group else "done",
+                   group + ("terminated",) if group else "terminated", state)
+
+
+class LearnedPolicy:
+    """`act(env, observations)` on an `ArmGraspEnv` for a policy module trained on `face`.
+
+    It builds the tensordict the policy was trained on (the keys of the face's TorchRL view),
+    runs the policy deterministically, maps its action back to per-joint actions, and times
+    every forward pass (batch 1).
+    """
+
+    def __init__(self, module, keys: EnvKeys, face: str):
+        self.module, self.keys, self.face = module, keys, face
+        self.forward_seconds: list[float] = []
+
+    def _inputs(self, env: ArmGraspEnv, observations: dict) -> TensorDict:
+        if self.face == "joint":
+            stacked = np.stack([observations[a] for a in env.possible_agents])
+            return TensorDict({self.keys.observation: torch.as_tensor(stacked),
+                               "state": torch.as_tensor(env.state())}, batch_size=[])
+        if env.config.obs_type == "pixels":
+            observation = observations[env.possible_agents[0]]
+        else:
+            observation = env.state()
+        return TensorDict({self.keys.observation: torch.as_tensor(observation)}, batch_size=[])
+
+    def act(self, env: ArmGraspEnv, observations: dict) -> dict:
+        inputs = self._inputs(env, observations)
+        start = time.perf_counter()
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            action = self.module(inputs)[self.keys.action].cpu().numpy()
+        self.forward_seconds.append(time.perf_counter() - start)
+        agents, config = env.possible_agents, env.config
+        if config.continuous:
+            per_joint = action.reshape(len(agents), 1).astype(np.float32)
+            return {a: per_joint[k] for k, a in enumerate(agents)}
+        if self.face == "single":
+            action = decode_single(int(action), config.actions_per_joint, len(agents))
+        return {a: int(action[k]) for k, a in enumerate(agents)}
+
+    def median_forward_ms(self) -> float:
+        """Median policy forward time per step, milliseconds (NaN before any step)."""
+        if not self.forward_seconds:
+            return float("nan")
+        return 1000 * float(np.median(self.forward_seconds))

@@ -1,0 +1,22 @@
+"""Learning, end to end: on the easy setting (state, the cube, 3 joints) a short seeded DQN run
+beats the random controller on the same held-out episodes by a clear margin."""
+from __future__ import annotations
+
+from baselines import POLICIES, evaluate_policy
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.evaluation import wilson_interval
+from marl_arm.trainers import TrainConfig, Trainer
+
+EPISODES = 30
+
+
+def test_a_short_dqn_run_beats_the_random_controller(tmp_path):
+    config = TrainConfig.from_options(algo="dqn", frames=3000, lr=1e-3, eval_every=3000,
+                                      eval_episodes=EPISODES, out=str(tmp_path / "dqn"))
+    learned = Trainer(config).run()
+    seeds = range(config.eval_seed, config.eval_seed + EPISODES)
+    random = evaluate_policy(POLICIES["random"](), ArmGraspEnv(**vars(config.env)), seeds)
+    assert learned["first_seed"] == seeds[0] and learned["episodes"] == EPISODES
+    low, _ = wilson_interval(sum(learned["episode_successes"]), EPISODES)
+    assert learned["success_rate"] >= random.success_rate + 0.2
+    assert low > random.success_rate
