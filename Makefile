@@ -1,5 +1,5 @@
 # Two commands for a new user on a fresh machine; each sets up .venv first.
-#   make demo   the reference controllers on seeded episodes (about a minute)
+#   make demo   dqn, ppo and iql against the baselines on the cube (runs/demo/action-space)
 #   make test   the default test suite (under 10 minutes on 2 cores)
 VENV ?= .venv
 PYTHON ?= python3
@@ -20,7 +20,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 demo: install
-	$(BIN)/marl-arm demo
+	$(BIN)/marl-arm bench action-space --profile demo --workers 3 --out runs/demo
 
 test: install
 	$(BIN)/python -m pytest

@@ -132,6 +132,7 @@ def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
 @pytest.mark.parametrize("argv,match", [
     (["bench", "depthh"], "study must be one of"),
     (["bench", "depth", "--profile", "huge"], "profile must be one of"),
+    (["bench", "depth", "--profile", "demo"], "study 'depth' has no 'demo' profile"),
     (["bench", "depth", "--seeds", "0"], "seeds must be"),
     (["bench", "depth", "--workers", "0"], "workers must be"),
     (["plot", "replays"], "study must be one of"),
@@ -192,8 +193,8 @@ def test_the_wilson_interval_of_no_trials_is_missing():
     assert all(np.isnan(wilson_interval(0, 0)))
 
 
-@pytest.mark.parametrize("study", sorted(STUDIES))
-@pytest.mark.parametrize("profile", ["smoke", "quick", "paper"])
+@pytest.mark.parametrize("study,profile", [(name, profile) for name in sorted(STUDIES)
+                                           for profile in STUDIES[name].budgets])
 def test_baselines_run_on_the_env_config_of_the_learned_rows(study, profile, tmp_path):
     from marl_arm.trainers import TrainConfig
 

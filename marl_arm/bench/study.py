@@ -14,7 +14,7 @@ from typing import Callable
 from marl_arm.bench.plots import learning_curves, table_chart
 from marl_arm.envs.config import ArmGraspConfig
 
-PROFILES = ("smoke", "quick", "paper")
+PROFILES = ("smoke", "quick", "paper", "demo")  # demo: the README's first command, one study
 ENV_FIELDS = tuple(f.name for f in dataclasses.fields(ArmGraspConfig))
 # The baseline controllers act on privileged state; what the learner sees changes no episode.
 BASELINE_BLIND_FIELDS = ("obs_type", "image_size", "render_mode")
@@ -86,6 +86,9 @@ class Study:
 
     def budget(self, profile: str) -> Budget:
         check_profile(profile)
+        if profile not in self.budgets:
+            raise ValueError(f"study {self.name!r} has no {profile!r} profile; it has "
+                             f"{tuple(self.budgets)}")
         return self.budgets[profile]
 
     def baseline_envs(self, profile: str) -> list[tuple[dict, dict]]:

@@ -2,31 +2,47 @@
 
 dqn on the single space `Discrete(n**m)`, ppo on the vectorized `MultiDiscrete([n]*m)`, and the
 joint-as-agent learners (iql, vdn, qmix, ippo, mappo), every row the same frame budget.
+
+The `demo` profile is the README's first command: dqn, ppo and iql at the learning rate the
+sweep found best, for a budget at which each learns the cube (one seed; `make demo`).
 """
 from __future__ import annotations
 
 from marl_arm.bench.studies._shared import (
     ACTION_SPACE_ALGOS,
     STATE,
+    TASK,
     action_space_name,
     scheme,
     state_budgets,
 )
-from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, paper
 
 _PAPER = {"dqn": {"steps": 46, "training_h": 7.5}, "ppo": {"steps": 73, "training_h": 13.5}}
 
 
+_DEMO_ALGOS = ("dqn", "ppo", "iql")  # one learner per scheme
+_DEMO_FRAMES = 12_000
+
+
 def _rows(profile: str) -> list[RunSpec]:
+    algos = _DEMO_ALGOS if profile == "demo" else ACTION_SPACE_ALGOS
     return [RunSpec(algo, {"scheme": scheme(algo), "action_space": action_space_name(algo, 3)},
                     dict(algo=algo, **STATE), _PAPER.get(algo, {}))
-            for algo in ACTION_SPACE_ALGOS]
+            for algo in algos]
+
+
+def _budgets() -> dict:
+    demo = Budget(seeds=1, final_episodes=100, baseline_episodes=100,
+                  train=dict(TASK, frames=_DEMO_FRAMES, eval_every=_DEMO_FRAMES // 4,
+                             eval_episodes=20, lr=1e-3))
+    return {**state_budgets(15_000, 300_000), "demo": demo}
 
 
 STUDY = Study(
     name="action-space", title="Action space: one agent or one per joint (paper Table 2)",
-    budgets=state_budgets(15_000, 300_000), rows=_rows,
+    budgets=_budgets(), rows=_rows,
     columns=(ROW, ("scheme", column("scheme")), ("action space", column("action_space")),
              SUCCESS, STEPS, TRAIN_MIN, FRAMES_TO, SEEDS, ("paper steps", paper("steps")),
              ("paper training (h)", paper("training_h"))))
