@@ -41,8 +41,9 @@ def test_random_policy_is_seeded():
     assert rollout() == rollout()
 
 
-def test_wilson_interval_brackets_the_rate():
+def test_episode_stats_give_the_wilson_interval_of_their_counts():
+    """Four 5-step random episodes lift nothing: the interval is Wilson's for 0 of 4."""
     stats = evaluate_policy(RandomPolicy(), make_env(max_cycles=5), range(4))
-    low, high = stats.wilson_interval()
-    assert 0.0 <= low <= stats.success_rate <= high <= 1.0
+    assert stats.successes.sum() == 0 and len(stats.successes) == 4
+    assert stats.wilson_interval() == pytest.approx((0.0, 0.4899), abs=1e-4)
     assert set(POLICIES) == {"random", "preset", "scripted"}

@@ -201,7 +201,7 @@ def test_baselines_run_on_the_env_config_of_the_learned_rows(study, profile, tmp
     jobs = plan_jobs(study, profile, 1, str(tmp_path))
     baseline_envs = [ArmGraspConfig(**j["env"]) for j in jobs if j["kind"] == "baseline"]
     for job in (j for j in jobs if j["kind"] == "train"):
-        trained = TrainConfig(**job["train"]).env_config()
+        trained = TrainConfig.from_options(**job["train"]).env
         blind = {name: getattr(ArmGraspConfig(), name) for name in BASELINE_BLIND_FIELDS}
         assert trained.replace(**blind) in baseline_envs, job["label"]
 
