@@ -158,6 +158,17 @@ def test_prioritized_and_memmap_buffers_resume_exactly(tmp_path, changes):
     assert_same_run(part.out, whole.out)
 
 
+def test_a_prefetching_buffer_checkpoints_and_resumes(tmp_path):
+    """Its queue of prefetched samples (TensorDicts) goes through the plain format too. Not
+    compared with an uninterrupted run: the prefetch thread draws from torch's RNG while the
+    checkpoint is taken, so which draws the checkpoint holds depends on the thread's timing."""
+    part = tiny(tmp_path / "part", frames=100, prefetch=2)
+    Trainer(part).run()
+    assert load_checkpoint(part.out)["buffer"]["_prefetch_state"]["queue"]
+    Trainer(part.replace(frames=200), resume=True).run()
+    assert [r["frames"] for r in read_metrics(part.out) if r["kind"] == "train"] == [100, 200]
+
+
 # -- a full disk -------------------------------------------------------------------------------
 def _full_disk_save(payload, stream) -> None:
     """torch.save on a disk that fills up halfway."""

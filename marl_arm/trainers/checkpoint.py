@@ -4,8 +4,9 @@ A checkpoint holds the modules' and optimizer's state dicts, the run's counters,
 (python, numpy, torch) and, when replay is on, the replay buffer's contents. It is written as
 tensors and plain containers only (numbers, strings, bytes, None, lists, tuples, dicts) and read
 with `torch.load(weights_only=True)`, so a crafted file cannot execute code: the few values
-that are not plain (numpy's RNG array, a prioritized sampler's segment trees) are stored as
-tagged dicts of tensors and rebuilt from a closed list of types.
+that are not plain (numpy's RNG array, a prioritized sampler's segment trees, the TensorDicts a
+prefetching buffer holds) are stored as tagged dicts of tensors and rebuilt from a closed list
+of types.
 
 A run directory keeps `checkpoint.pt` and the one before it, `checkpoint.previous.pt`, each
 written atomically with an fsync (`marl_arm.atomic.write_atomic`). A resumed run whose newest
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tensordict import TensorDict, TensorDictBase
 
 from marl_arm.atomic import write_atomic
 
@@ -68,6 +70,10 @@ def to_plain(value, where: str = "payload"):
         # a subclass (e.g. a memory-mapped tensor) would be saved with its class's name
         return value if type(value) in (torch.Tensor, torch.nn.Parameter) else \
             value.as_subclass(torch.Tensor)
+    if isinstance(value, TensorDictBase):  # e.g. the samples a prefetching buffer holds
+        return {_TAG: "tensordict", "batch_size": value.batch_size,
+                "items": {key: to_plain(item, f"{where}[{key!r}]")
+                          for key, item in value.items()}}
     if isinstance(value, np.ndarray):
         return {_TAG: "ndarray", "dtype": value.dtype.str,
                 "data": torch.from_numpy(np.ascontiguousarray(value).copy())}
@@ -112,6 +118,9 @@ def _rebuild(tagged: dict):
     kind = tagged[_TAG]
     if kind == "ndarray":
         return tagged["data"].numpy().astype(np.dtype(tagged["dtype"]), copy=True)
+    if kind == "tensordict":
+        return TensorDict({key: from_plain(item) for key, item in tagged["items"].items()},
+                          batch_size=tagged["batch_size"])
     if kind == "segment_tree":
         tree_type = _segment_tree_types()[tagged["type"]]
         tree = tree_type.__new__(tree_type)
