@@ -36,7 +36,8 @@ def job_rows(job: dict, result: dict) -> list[dict]:
     rows.append({**base, "kind": "final", "frames": result["frames"],
                  "wall_s": result["train_wall_s"], **final,
                  "parameters": result["parameters"], "megabytes": result["megabytes"],
-                 "algo": result["config"]["algo"], "num_joints": result["config"]["env"]["num_joints"]})
+                 "algo": result["config"]["algo"],
+                 "num_joints": result["config"]["env"]["num_joints"]})
     return rows
 
 
