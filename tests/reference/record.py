@@ -1,4 +1,5 @@
-"""Record the reference metrics of short seeded training runs: `python tests/reference/record.py`.
+"""Record the reference metrics of short seeded training runs:
+`python tests/reference/record.py [CASE ...]` (every case when none is named).
 
 `reference_runs.json` holds, for each tiny configuration that `tests/test_trainers.py` trains, the
 run's `metrics.jsonl` rows (losses, epsilon, evaluations) and a fingerprint of its final weights.
@@ -19,16 +20,25 @@ sys.path.insert(0, os.path.dirname(HERE))
 from reference.cases import REFERENCE_CASES, run_case  # noqa: E402
 
 
-def main() -> None:
+def main(names: list[str]) -> None:
+    """Record `names` (every case when empty), keeping the other cases' records."""
+    path = os.path.join(HERE, "reference_runs.json")
     records = {}
+    if names and os.path.exists(path):
+        with open(path) as stream:
+            records = json.load(stream)
+    unknown = sorted(set(names) - set(REFERENCE_CASES))
+    if unknown:
+        raise SystemExit(f"unknown cases {unknown}; choose from {sorted(REFERENCE_CASES)}")
     with tempfile.TemporaryDirectory() as scratch:
-        for name, flat in REFERENCE_CASES.items():
+        for name in names or REFERENCE_CASES:
+            flat = REFERENCE_CASES[name]
             records[name] = {"config": flat, **run_case(flat, os.path.join(scratch, name))}
             print(name, records[name]["weights"])
-    with open(os.path.join(HERE, "reference_runs.json"), "w") as stream:
+    with open(path, "w") as stream:
         json.dump(records, stream, indent=1, sort_keys=True)
         stream.write("\n")
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -113,8 +113,10 @@ class QLearning(Algorithm):
         self.loss = self.make_loss(env)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
         if options.target_update_period:
+            # TorchRL's HardUpdate copies when its counter, counting from 0, reaches the
+            # interval: an interval of N - 1 copies after every N updates.
             self.target_updater = HardUpdate(
-                self.loss, value_network_update_interval=options.target_update_period)
+                self.loss, value_network_update_interval=options.target_update_period - 1)
         else:
             self.target_updater = SoftUpdate(self.loss, tau=options.tau)
         self.buffer = self.make_buffer()
