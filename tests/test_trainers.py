@@ -135,6 +135,15 @@ def test_a_replay_buffer_too_big_for_memory_is_refused(tmp_path):
         Trainer(config)
 
 
+def test_a_run_sets_its_torch_threads(tmp_path):
+    before = torch.get_num_threads()
+    try:
+        Trainer(tiny(tmp_path, frames=100, eval_every=100, torch_threads=1))
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_a_run_directory_is_not_overwritten(tmp_path):
     config = tiny(tmp_path, frames=100, eval_every=100)
     Trainer(config).run()
@@ -163,6 +172,7 @@ def test_resume_refuses_a_changed_config(tmp_path):
     (dict(algo="vdn", mixing_embed_dim=8), "mixing_embed_dim is not an option of 'vdn'"),
     (dict(epochs=3), "epochs is not a training option"),
     (dict(algo="qmix", eps_fraction=0.0), "eps_fraction"),
+    (dict(torch_threads=-1), "torch_threads"),
 ])
 def test_bad_config_is_refused(changes, match):
     with pytest.raises(ValueError, match=match):

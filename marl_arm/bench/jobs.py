@@ -26,7 +26,7 @@ def read_result(job: dict) -> dict:
         return json.load(stream)
 
 
-def run_job(job: dict, torch_threads: int | None = None, wait: bool = True) -> dict:
+def run_job(job: dict, wait: bool = True) -> dict:
     """Run `job` to the end (resuming it if it was interrupted); returns its result.
 
     The job's directory is claimed first (`marl_arm.locks`), so a job is run by one process
@@ -39,10 +39,6 @@ def run_job(job: dict, torch_threads: int | None = None, wait: bool = True) -> d
     try:
         if is_finished(job):  # checked under the claim: another invocation may have run it
             return read_result(job)
-        if torch_threads:
-            import torch
-
-            torch.set_num_threads(torch_threads)
         result = _train(job) if job["kind"] == "train" else _baseline(job)
         from marl_arm.atomic import write_json_atomic
 

@@ -125,9 +125,7 @@ def _write_study_files(study_name: str, options: BenchOptions, jobs: list[dict],
         os.remove(partial)
     return write_report(study_name, options.profile, jobs, study_dir, command, origin,
                         {"workers": options.workers, "ray_address": options.ray_address,
-                         "torch_threads_per_run": (_threads_per_job(options.workers)
-                                                   if options.workers > 1 or options.ray_address
-                                                   else torch_threads()), **counts})
+                         **counts})
 
 
 def _execute(jobs: list[dict], options: BenchOptions, waited_for: list[dict]):
@@ -167,22 +165,12 @@ def _busy_or_none(get_result) -> DirectoryBusy | None:
     return None
 
 
-def _threads_per_job(workers: int) -> int:
-    return max(1, len(os.sched_getaffinity(0)) // workers)
-
-
-def torch_threads() -> int:
-    import torch
-
-    return torch.get_num_threads()
-
-
 def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(run_job, job, _threads_per_job(workers), wait_for_holder): job
+        futures = {pool.submit(run_job, job, wait_for_holder): job
                    for job in jobs}
         while futures:
             done, _ = wait(futures, return_when=FIRST_COMPLETED)
@@ -201,7 +189,7 @@ def _execute_ray(jobs: list[dict], options: BenchOptions, wait_for_holder: bool)
         address = None if options.ray_address == "local" else options.ray_address
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(run_job)
-    pending = {remote.remote(job, 1, wait_for_holder): job for job in jobs}
+    pending = {remote.remote(job, wait_for_holder): job for job in jobs}
     try:
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)

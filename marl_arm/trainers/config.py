@@ -54,6 +54,8 @@ class TrainConfig:
     eval_seed: int = option(1_000_000, "seed of the first evaluation episode")
     out: str = option("runs/latest", "run directory")
     device: str = option("cpu", "cpu or cuda")
+    torch_threads: int = option(1, "torch's intra-op threads in the training process (0: "
+                                   "torch's default, one per core)")
 
     def __post_init__(self):
         algorithm_class = get_algorithm(self.algo)
@@ -104,6 +106,9 @@ class TrainConfig:
     def _check_ranges(self) -> None:
         check_unit_interval("lr", self.lr)
         check_unit_interval("gamma", self.gamma)
+        if isinstance(self.torch_threads, bool) or not isinstance(self.torch_threads, int) \
+                or self.torch_threads < 0:
+            raise ValueError(f"torch_threads must be an integer >= 0, got {self.torch_threads!r}")
         if self.device not in ("cpu", "cuda") and not self.device.startswith("cuda:"):
             raise ValueError(f"device must be cpu, cuda or cuda:N, got {self.device!r}")
 

@@ -86,6 +86,12 @@ class Trainer:
             self._claim.release()
             raise ValueError(f"{config.out} already holds a run; pass resume=True (--resume) "
                              f"to continue it, or choose another out directory")
+        if config.torch_threads:
+            # One thread by default: batch-1 acting and small updates gain nothing from more on
+            # a CPU, a second process on the other core makes two threads contend (measured:
+            # PPO's forward 0.27 ms with one, 2.0 ms with two, `benchmarks/train_profile.py`),
+            # and a fixed count keeps a seeded run the same on machines with other core counts.
+            torch.set_num_threads(config.torch_threads)
         _seed_everything(config.seed)
         self.agent = build_agent(config)
         self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)

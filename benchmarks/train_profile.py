@@ -1,0 +1,154 @@
+"""Where a training run's wall clock goes: the per-frame cost split of training.
+
+    python benchmarks/train_profile.py --algos dqn ppo vdn mappo --frames 3000   # results/speed/
+
+Each algorithm trains `--frames` frames with the training defaults (state, cube, one collector
+in this process, the default update ratio) while timers wrap the real code at its seams:
+
+| part | what is timed |
+|---|---|
+| env | `ArmGraspEnv.step` and `reset` of the training envs (the simulator and its render) |
+| policy | the collection policy's forward, batch 1 (with exploration) |
+| learn | the algorithm's `process_batch` and `learn` (sampling, loss, backward, optimiser) |
+| collector starts | building a collector at each checkpoint segment |
+| checkpoint | writing the checkpoint (with the replay buffer) |
+| evaluation | the periodic evaluations (their env steps included) |
+| rest | everything else: the collector's and tensordict's own work, logging, the progress bar |
+
+The env's share is over the wall clock without the evaluations, the goal of the throughput work
+being that the env dominates it.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import os
+import sys
+import tempfile
+import time
+
+import torch
+
+import marl_arm.trainers.trainer as trainer_module
+from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.provenance import provenance
+from marl_arm.trainers import TrainConfig, Trainer
+
+PARTS = ("env", "policy", "learn", "collector starts", "checkpoint", "evaluation", "rest")
+
+
+class Timers:
+    """Seconds spent per part; env time inside an evaluation counts to the evaluation only."""
+
+    def __init__(self):
+        self.seconds = dict.fromkeys(PARTS, 0.0)
+        self.evaluating = False
+
+    def wrap(self, part: str, function):
+        @functools.wraps(function)
+        def timed(*args, **kwargs):
+            if part == "env" and self.evaluating:
+                return function(*args, **kwargs)
+            start = time.perf_counter()
+            if part == "evaluation":
+                self.evaluating = True
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self.evaluating = self.evaluating and part != "evaluation"
+                self.seconds[part] += time.perf_counter() - start
+        return timed
+
+
+@contextlib.contextmanager
+def patched(owner, name: str, replacement):
+    original = getattr(owner, name)
+    setattr(owner, name, replacement)
+    try:
+        yield
+    finally:
+        setattr(owner, name, original)
+
+
+def profile(algo: str, frames: int, torch_threads: int, out: str) -> dict:
+    """Train `algo` for `frames` frames with the seams timed; the split in seconds."""
+    timers = Timers()
+    config = TrainConfig.from_options(algo=algo, frames=frames, eval_every=frames // 2,
+                                      eval_episodes=10, torch_threads=torch_threads, out=out)
+    with contextlib.ExitStack() as stack:
+        for name in ("step", "reset"):
+            stack.enter_context(patched(ArmGraspEnv, name,
+                                        timers.wrap("env", getattr(ArmGraspEnv, name))))
+        stack.enter_context(patched(Trainer, "evaluate", timers.wrap("evaluation",
+                                                                     Trainer.evaluate)))
+        stack.enter_context(patched(Trainer, "_make_collector",
+                                    timers.wrap("collector starts", Trainer._make_collector)))
+        stack.enter_context(patched(trainer_module, "save_checkpoint",
+                                    timers.wrap("checkpoint", trainer_module.save_checkpoint)))
+        trainer = Trainer(config)
+        timers.seconds = dict.fromkeys(PARTS, 0.0)  # the state statistics' rollout is set-up
+        agent = trainer.agent
+        policy = agent.collector_policy
+        policy.forward = timers.wrap("policy", policy.forward)
+        agent.process_batch = timers.wrap("learn", agent.process_batch)
+        agent.learn = timers.wrap("learn", agent.learn)
+        start = time.perf_counter()
+        trainer.run()
+        total = time.perf_counter() - start
+    timers.seconds["rest"] = total - sum(timers.seconds.values())
+    return {"algo": algo, "frames": trainer.counters["frames"],
+            "updates": trainer.counters["updates"], "total_s": round(total, 2),
+            "seconds": {k: round(v, 3) for k, v in timers.seconds.items()}}
+
+
+def env_share(row: dict) -> float:
+    """The env's share of the wall clock without the evaluations."""
+    seconds = row["seconds"]
+    return seconds["env"] / (row["total_s"] - seconds["evaluation"])
+
+
+def markdown(record: dict) -> str:
+    lines = ["# Training cost split", "",
+             f"`{record['command']}` on {record['machine']['cpu']} "
+             f"({record['machine']['usable_cores']} cores), commit `{record['git_commit']}`, "
+             f"{record['utc']}, torch threads {record['torch_threads']}. "
+             f"{record['note']}".rstrip(), "",
+             "Milliseconds per training frame (state, cube, one process, default update ratio: "
+             "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
+             "epochs of 128-frame minibatches per 200 frames for PPO):", "",
+             "| algo | frames/s | " + " | ".join(PARTS) + " | env share (no eval) |",
+             "|---" * (len(PARTS) + 3) + "|"]
+    for row in record["rows"]:
+        per_frame = [1000 * row["seconds"][p] / row["frames"] for p in PARTS]
+        lines.append(f"| {row['algo']} | {row['frames'] / row['total_s']:.1f} | "
+                     + " | ".join(f"{v:.2f}" for v in per_frame)
+                     + f" | {env_share(row):.0%} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--algos", nargs="+", default=["dqn", "ppo", "vdn", "mappo"])
+    parser.add_argument("--frames", type=int, default=3000, help="frames per algorithm")
+    parser.add_argument("--note", default="", help="what else ran on the machine")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="the runs' torch_threads option (0: torch's default)")
+    parser.add_argument("--out", default="results/speed", help="folder for the results")
+    args = parser.parse_args()
+    rows = []
+    for algo in args.algos:
+        with tempfile.TemporaryDirectory() as scratch:
+            rows.append(profile(algo, args.frames, args.torch_threads,
+                                os.path.join(scratch, "run")))
+        print(rows[-1], flush=True)
+    record = {"command": "python " + " ".join(sys.argv), "rows": rows, "note": args.note,
+              "torch_threads": torch.get_num_threads(), **provenance()}
+    write_json_atomic(os.path.join(args.out, "train_profile.json"), record)
+    write_text_atomic(os.path.join(args.out, "train_profile.md"), markdown(record))
+    print(markdown(record))
+
+
+if __name__ == "__main__":
+    main()
