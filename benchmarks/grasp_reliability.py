@@ -2,15 +2,20 @@
 
 For each trial: reset the scene (seeded), teleport the arm with the reduced-chain IK so that the
 grasp point is `--offset-m` (uniform in a disc) from the object's centre at the trigger height,
-run `attempt_grasp`, and count a success when the object rose at least `--success-m`.
+run `attempt_grasp` (its lift stops at the task's lift goal, `--success-m`, as in the env), and
+count a success when the object rose at least `--success-m`.
 
     python benchmarks/grasp_reliability.py --object-set cube --trials 100 --offset-m 0.02
     python benchmarks/grasp_reliability.py --robot panda
+    python benchmarks/grasp_reliability.py --object-set train --offset-m 0 \
+        --out results/baselines/grasp_reliability/kuka-train.json   # recorded with provenance
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import time
 
 import numpy as np
@@ -35,19 +40,22 @@ def grasp_success_rate(object_set: str, trials: int, offset_m: float, success_m:
                        seed: int, robot: str = "kuka") -> dict:
     """Run `trials` seeded grasps; returns the success rate and timing as a dict."""
     scene = ArmScene(SceneSpec(object_set=object_set), ROBOTS[robot]())
-    task = GraspTask()
+    task = GraspTask(success_height_m=success_m)
     rng = np.random.default_rng(seed)
-    lifts, start = [], time.perf_counter()
+    lifts, substeps, start = [], 0, time.perf_counter()
     for _ in range(trials):
         task.reset(scene, rng)
         place_over_object(scene, rng, offset_m)
-        lifts.append(float(attempt_grasp(scene, couple_wrist=True).lift_heights_m.max()))
+        outcome = attempt_grasp(scene, True, task.lift_goal_m)
+        lifts.append(float(outcome.lift_heights_m.max()))
+        substeps += outcome.substeps
     elapsed = time.perf_counter() - start
     scene.close()
     lifts = np.array(lifts)
     return {"robot": robot, "object_set": object_set, "trials": trials, "offset_m": offset_m,
             "seed": seed, "success_rate": float(np.mean(lifts >= success_m)),
-            "mean_lift_m": float(lifts.mean()), "ms_per_trial": 1000 * elapsed / trials}
+            "mean_lift_m": float(lifts.mean()), "ms_per_trial": 1000 * elapsed / trials,
+            "substeps_per_grasp": substeps / trials}
 
 
 def main() -> None:
@@ -59,9 +67,20 @@ def main() -> None:
                         help="largest distance of the grasp point from the object's centre (m)")
     parser.add_argument("--success-m", type=float, default=0.1, help="lift that counts (m)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the trial sequence")
+    parser.add_argument("--out", default=None,
+                        help="JSON file for the figures with the command, machine, versions "
+                             "and commit (printed only when absent)")
     args = parser.parse_args()
-    print(json.dumps(grasp_success_rate(args.object_set, args.trials, args.offset_m,
-                                        args.success_m, args.seed, args.robot)))
+    result = grasp_success_rate(args.object_set, args.trials, args.offset_m, args.success_m,
+                                args.seed, args.robot)
+    print(json.dumps(result))
+    if args.out:
+        from marl_arm.atomic import write_json_atomic
+        from marl_arm.provenance import provenance
+
+        os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
+        write_json_atomic(args.out, {"command": "python " + " ".join(sys.argv), **result,
+                                     **provenance()})
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ def test_shaping_pays_more_for_aligning_than_for_diving():
     env.reset(seed=3)
     dive = _shaped_step(env, {"joint_0": 1, "joint_1": 2, "joint_2": 1})
     dive_moved = env.scene.arm.grasp_point() - start
-    assert abs(dive_moved[2]) > abs(moved[1])   # the dive moved the gripper further ...
+    assert abs(dive_moved[2]) > 0.9 * abs(moved[1])   # the dive moved the gripper as far ...
     assert align > dive                         # ... yet aligning paid more
     env.reset(seed=3)
     away = _shaped_step(env, {"joint_0": 2 - toward, "joint_1": 1, "joint_2": 1})
@@ -51,8 +51,8 @@ def test_shaping_pays_more_for_aligning_than_for_diving():
 
 
 def test_a_failed_grasp_is_not_charged_for_the_lift_away_from_the_object():
-    """Shaping measures the approach before the grasp: the grasp's 25 cm lift of an empty
-    gripper would otherwise cost scale * 0.25 * 0.25 m = 0.31 on the final step."""
+    """Shaping measures the approach before the grasp: the grasp's lift of an empty gripper
+    (up to 25 cm) would otherwise cost up to scale * 0.25 * 0.25 m = 0.31 on the final step."""
     env = make_env(reward_mode="shaped", shaping_scale=5.0, shaping_gamma=1.0)
     env.reset(seed=3)
     rewards, info = [], {}

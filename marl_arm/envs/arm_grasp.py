@@ -129,7 +129,8 @@ class ArmGraspEnv(ParallelEnv):
         lift, grasped = 0.0, False
         if self.task.should_trigger(self.scene):
             grasped = True
-            lift = float(attempt_grasp(self.scene, self._couple_wrist).lift_heights_m.max())
+            lift = float(attempt_grasp(self.scene, self._couple_wrist,
+                                       self.task.lift_goal_m).lift_heights_m.max())
             reward += self.task.lift_reward(lift)
         truncated = not grasped and self._cycle >= self.config.max_cycles
         info = {"is_success": self.task.is_success(lift), "lift_height": lift,

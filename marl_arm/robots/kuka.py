@@ -35,7 +35,7 @@ class Kuka(Robot):
     finger_force_n = 40.0
     fingertip_friction = 2.0
     finger_grasp_force_n = 5.0
-    grasp_point_above_floor_m = 0.024
+    grasp_point_above_floor_m = 0.05
     grasp_point_above_tips_m = 0.03
 
     def wrist_down(self, arm_rad: np.ndarray) -> np.ndarray:

@@ -34,8 +34,10 @@ OBJECT_CACHE_SIZE = 16
 # bounds that (about 10 ms to rebuild; the episode does not depend on it).
 REBUILD_AFTER_LOADS = 128
 DROP_CLEARANCE_M = 0.002
-# Free motion needs few solver iterations; the grasp (`precise_contacts`) uses pybullet's 50.
-MOTION_SOLVER_ITERATIONS = 20
+# Free motion needs few solver iterations (at 10 instead of 20 the physics of a step costs about
+# 15% less, and the scripted controller succeeds as often); the grasp (`precise_contacts`) uses
+# pybullet's 50.
+MOTION_SOLVER_ITERATIONS = 10
 CONTACT_SOLVER_ITERATIONS = 50
 # The home pose puts the grasp point this high above the tray centre, gripper down; it is solved
 # with the reduced-chain IK from the robot's guess at construction.
@@ -164,7 +166,7 @@ class ArmScene:
         """Solve contacts with `CONTACT_SOLVER_ITERATIONS` inside the block (the grasp).
 
         At 20 iterations a well-placed cube was lifted in 92% of grasps instead of 100%; the
-        free motion between grasps runs at 20, 17% faster.
+        free motion between grasps runs at `MOTION_SOLVER_ITERATIONS`.
         """
         self._p.setPhysicsEngineParameter(numSolverIterations=CONTACT_SOLVER_ITERATIONS)
         try:
@@ -184,6 +186,20 @@ class ArmScene:
     def object_poses(self) -> np.ndarray:
         """Positions and quaternions (x, y, z, w) of the objects, shape (num_objects, 7)."""
         return np.array([np.concatenate(self._p.getBasePositionAndOrientation(b))
+                         for b in self.objects])
+
+    def object_speeds_m_s(self) -> np.ndarray:
+        """Linear speed of each object, shape (num_objects,), metres per second."""
+        return np.array([np.linalg.norm(self._p.getBaseVelocity(b)[0]) for b in self.objects])
+
+    def arm_contacts(self) -> np.ndarray:
+        """Whether each object touches the arm now, shape (num_objects,), bool."""
+        return np.array([bool(self._p.getContactPoints(self.arm.body, b)) for b in self.objects])
+
+    def near_arm(self, distance_m: float) -> np.ndarray:
+        """Whether any part of the arm is within `distance_m` of each object, shape
+        (num_objects,), bool."""
+        return np.array([bool(self._p.getClosestPoints(self.arm.body, b, distance_m))
                          for b in self.objects])
 
     def lift_heights_m(self) -> np.ndarray:

@@ -30,6 +30,12 @@ class Task(ABC):
     def should_trigger(self, scene) -> bool:
         """True when the automatic grasp starts now."""
 
+    @property
+    @abstractmethod
+    def lift_goal_m(self) -> float:
+        """The lift (metres) past which neither `lift_reward` nor `is_success` changes: the
+        automatic grasp stops lifting a held object there."""
+
     @abstractmethod
     def lift_reward(self, lift_m: float) -> float:
         """The reward of a grasp that lifted the highest object by `lift_m` metres."""

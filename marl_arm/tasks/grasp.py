@@ -68,6 +68,11 @@ class GraspTask(Task):
     def should_trigger(self, scene) -> bool:
         return scene.arm.fingertip_bottom_z() - scene.floor_z_m <= TRIGGER_HEIGHT_M
 
+    @property
+    def lift_goal_m(self) -> float:
+        """`success_height_m`: the lift reward is capped there and success reached."""
+        return self.success_height_m
+
     def lift_reward(self, lift_m: float) -> float:
         return min(max(lift_m, 0.0) / self.success_height_m, 1.0)
 
