@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 
 import pytest
 import torch
@@ -151,11 +152,14 @@ def test_a_run_directory_is_not_overwritten(tmp_path):
         Trainer(config)
 
 
-def test_resume_refuses_a_changed_config(tmp_path):
+@pytest.mark.parametrize("changes,named", [(dict(lr=0.1), "['lr']"),
+                                           (dict(max_cycles=20, eps_end=0.1),
+                                            "['eps_end', 'max_cycles']")])
+def test_resume_refuses_a_changed_config(tmp_path, changes, named):
     config = tiny(tmp_path, frames=100, eval_every=100)
     Trainer(config).run()
-    with pytest.raises(ValueError, match="lr"):
-        Trainer(config.replace(lr=0.1), resume=True)
+    with pytest.raises(ValueError, match=re.escape(f"other values of {named}")):
+        Trainer(config.replace(**changes), resume=True)
 
 
 @pytest.mark.parametrize("changes,match", [

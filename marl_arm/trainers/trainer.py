@@ -130,7 +130,8 @@ class Trainer:
         data = self.agent.process_batch(batch).reshape(-1)
         losses = self.agent.learn(data, self.optimizer)
         self.counters["updates"] += len(losses)
-        return {"loss": float(np.mean(losses)) if losses else float("nan")}
+        # None: no update yet (the buffer holds less than a batch), told apart from a NaN loss
+        return {"loss": float(np.mean(losses)) if losses else None}
 
     def evaluate(self, episodes: int | None = None) -> dict:
         """Evaluate the current policy (see `evaluate_agent`)."""
@@ -172,10 +173,7 @@ class Trainer:
                 frames = batch.numel()
                 counters["frames"] += frames
                 counters["batches"] += 1
-                updates = counters["updates"]
                 values = {**self._learn(batch), **self.agent.after_batch(frames)}
-                if counters["updates"] == updates:
-                    values["loss"] = None  # no update yet: the buffer holds less than a batch
                 collector.update_policy_weights_()
                 counters["wall_s"] = time.perf_counter() - started
                 values["fps"] = counters["frames"] / max(counters["wall_s"], 1e-9)
@@ -224,10 +222,11 @@ class Trainer:
                 "last_eval": self.last_eval}
 
     def _restore(self, payload: dict) -> None:
-        saved = {k: v for k, v in payload["config"].items() if k not in ("out", "frames")}
-        current = {k: v for k, v in self.config.to_dict().items() if k not in ("out", "frames")}
-        if saved != current:
-            changed = sorted(k for k in saved if saved[k] != current.get(k))
+        saved = TrainConfig.from_dict(payload["config"]).to_options()
+        current = self.config.to_options()
+        changed = sorted(k for k in saved if k not in ("out", "frames")
+                         and saved[k] != current.get(k))
+        if changed:
             raise ValueError(f"cannot resume: the checkpoint was made with other values of "
                              f"{changed}")
         for name, module in self.agent.modules().items():
