@@ -78,7 +78,8 @@ def _bench(args: argparse.Namespace) -> None:
     command = "marl-arm " + " ".join(args.argv)
     for study in options.studies():
         run_study(study, options, command)
-        print(f"{study}: {os.path.join(args.out, study, 'table.md')}")
+        print(f"{study}: {os.path.join(args.out, study, 'table.md')}"
+              + _staleness(os.path.join(args.out, study)))
 
 
 def _plot(args: argparse.Namespace) -> None:
@@ -87,7 +88,16 @@ def _plot(args: argparse.Namespace) -> None:
 
     for study in (list(STUDIES) if args.study == "all" else [get_study(args.study).name]):
         regenerate(os.path.join(args.out, study))
-        print(f"{study}: {os.path.join(args.out, study, 'table.md')}, plots/")
+        print(f"{study}: {os.path.join(args.out, study, 'table.md')}, plots/"
+              + _staleness(os.path.join(args.out, study)))
+
+
+def _staleness(study_dir: str) -> str:
+    """' (stale: why)' when the study's runs were trained with other code, else ''."""
+    from marl_arm.bench.freshness import study_staleness
+
+    reason = study_staleness(study_dir)
+    return f" (stale: {reason})" if reason else ""
 
 
 def _format_eval(result: dict) -> str:

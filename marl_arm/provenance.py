@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import datetime
+import hashlib
 import importlib.metadata
 import os
 import platform
@@ -52,7 +53,29 @@ def git_commit() -> str | None:
     return commit + ("-dirty" if dirty.strip() else "")
 
 
+TRAINING_CODE = ("marl_arm", "baselines")  # the packages whose code a result depends on
+
+
+def code_hash() -> str:
+    """SHA-256 of every `.py` file of `TRAINING_CODE` (paths and contents, in sorted order).
+
+    Read from the files themselves, so it needs no git and tells uncommitted code apart too.
+    """
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    digest = hashlib.sha256()
+    for package in TRAINING_CODE:
+        for folder, _, files in sorted(os.walk(os.path.join(root, package))):
+            for name in sorted(f for f in files if f.endswith(".py")):
+                path = os.path.join(folder, name)
+                digest.update(os.path.relpath(path, root).encode() + b"\0")
+                with open(path, "rb") as stream:
+                    digest.update(stream.read() + b"\0")
+    return digest.hexdigest()
+
+
 def provenance() -> dict:
-    """Everything above plus the UTC time, for `meta` blocks beside results."""
+    """Everything above plus the code's hash and the UTC time, for `meta` blocks beside
+    results."""
     return {"machine": machine_info(), "versions": package_versions(), "git_commit": git_commit(),
+            "code_hash": code_hash(),
             "utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}

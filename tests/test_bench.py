@@ -257,3 +257,37 @@ def test_eval_prints_a_dash_when_nothing_succeeded(steps):
               "episodes": 4, "first_seed": 1_000_000, "mean_success_steps": steps,
               "seconds_per_task": 0.1, "policy_ms_per_step": 0.2}
     assert "; - steps per success;" in _format_eval(result)
+
+
+def test_a_study_is_stale_unless_trained_with_the_current_code():
+    from marl_arm.bench.freshness import stale_reason
+    from marl_arm.provenance import code_hash
+
+    current = code_hash()
+    assert stale_reason({"code_hash": current, "git_commit": "abc"}) is None
+    assert "before code hashes were recorded" in stale_reason({"git_commit": "abc"})
+    assert "trained with code 000000000000" in stale_reason({"code_hash": "0" * 64,
+                                                             "git_commit": "abc"})
+
+
+def test_the_code_hash_changes_with_the_code(tmp_path, monkeypatch):
+    import marl_arm.provenance as provenance
+
+    package = tmp_path / "repo" / "marl_arm"
+    package.mkdir(parents=True)
+    (package / "provenance.py").write_text("x = 1\n")
+    monkeypatch.setattr(provenance, "__file__", str(package / "provenance.py"))
+    first = provenance.code_hash()
+    (package / "provenance.py").write_text("x = 2\n")
+    assert provenance.code_hash() != first
+
+
+def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys):
+    study_dir = tmp_path / "replay"
+    study_dir.mkdir()
+    shutil.copy(os.path.join(REPO, "results", "replay", "runs.jsonl"), study_dir)
+    with open(os.path.join(REPO, "results", "replay", "meta.json")) as stream:
+        meta = {k: v for k, v in json.load(stream).items() if k != "code_hash"}
+    (study_dir / "meta.json").write_text(json.dumps(meta))
+    cli_main(["plot", "replay", "--out", str(tmp_path)])
+    assert "(stale: trained at commit" in capsys.readouterr().out
