@@ -39,7 +39,7 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
             "rows": {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
                      for job in trained},
             "jobs": len(jobs), "execution": execution, "invocations": history,
-            **{k: first[k] for k in origin}}
+            **{k: first.get(k) for k in origin}}  # an older meta may lack a field (code_hash)
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
     regenerate(study_dir)
     return meta
