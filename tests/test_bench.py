@@ -291,3 +291,5 @@ def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys
     (study_dir / "meta.json").write_text(json.dumps(meta))
     cli_main(["plot", "replay", "--out", str(tmp_path)])
     assert "(stale: trained at commit" in capsys.readouterr().out
+    assert "**Stale** (as of this table's last redraw): trained at commit" in \
+        (study_dir / "table.md").read_text()

@@ -9,6 +9,7 @@ import json
 import os
 
 from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.bench.freshness import stale_reason
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
@@ -75,6 +76,9 @@ def regenerate(study_dir: str) -> dict:
               f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
               f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
               f"every number below is computed from `runs.jsonl`.\n\n")
+    stale = stale_reason(meta)
+    if stale:
+        header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
