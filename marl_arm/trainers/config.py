@@ -72,7 +72,6 @@ class TrainConfig:
         if self.env.continuous and not algorithm_class.supports_continuous:
             capable = tuple(n for n, a in ALGORITHMS.items() if a.supports_continuous)
             raise ValueError(f"continuous actions need one of {capable}, not {self.algo!r}")
-        algorithm_class.check(self)
 
     def _check_model(self) -> None:
         if self.model not in ENCODERS:

@@ -89,13 +89,6 @@ class Algorithm:
         """Every module whose state a checkpoint keeps, by name."""
         return {"loss": self.loss}
 
-    @classmethod
-    def check(cls, config: TrainConfig) -> None:
-        """Refuse a training config this algorithm cannot run (`ValueError` naming why)."""
-        if config.env.continuous and not cls.supports_continuous:
-            raise ValueError(f"continuous actions need an algorithm that supports them, not "
-                             f"{cls.name!r}")
-
 
 def check_positive_int(name: str, value) -> None:
     """Refuse anything but an int >= 1, naming `name`."""
