@@ -5,9 +5,10 @@ atomically at every evaluation) and `final_eval.json`. Starting a run in a direc
 checkpoint needs `resume=True`, which continues from its counters.
 
 Training is cut into segments at the checkpoints: each segment starts a fresh collector whose
-envs are seeded `seed * 1000 + segment * workers + worker`. A run resumed from a checkpoint
-therefore continues exactly as the uninterrupted run would have (same episodes, same RNG, same
-buffer), and gives the same evaluations.
+envs (`num_envs` in each of `workers` processes, one `ArmGraspBatchEnv` each) are seeded
+`seed * 1000 + (segment * workers + worker) * num_envs + env` (`collector_env_seeds`). A run
+resumed from a checkpoint therefore continues exactly as the uninterrupted run would have (same
+episodes, same RNG, same buffer), and gives the same evaluations.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.evaluation import evaluate_policy
 from marl_arm.locks import claim
 from marl_arm.trainers.algorithms import Algorithm
+from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.checkpoint import (
     PREVIOUS_NAME,
     CheckpointError,
@@ -39,7 +41,7 @@ from marl_arm.trainers.checkpoint import (
     set_rng_state,
 )
 from marl_arm.trainers.config import TrainConfig
-from marl_arm.trainers.faces import LearnedPolicy, make_env
+from marl_arm.trainers.faces import LearnedPolicy
 from marl_arm.trainers.metrics import MetricsLog
 from marl_arm.trainers.normalization import state_statistics
 
@@ -51,7 +53,7 @@ def build_agent(config: TrainConfig) -> Algorithm:
     algorithm that reads `state()`); they are buffers of the networks, so checkpoints keep them.
     """
     algorithm_class = config.algorithm_class
-    env = make_env(config.face, config.env, training_seed(config, 0))
+    env = ArmGraspBatchEnv(config.face, config.env, [training_seed(config, 0)])
     needs_stats = config.env.obs_type == "state" or algorithm_class.needs_state
     stats = state_statistics(config) if needs_stats else None
     agent = algorithm_class(config, env, stats)
@@ -60,10 +62,17 @@ def build_agent(config: TrainConfig) -> Algorithm:
     return agent
 
 
-def training_seed(config: TrainConfig, worker: int) -> int:
-    """The seed of training env `worker`: `seed * 1000 + worker`, below every evaluation seed
+def training_seed(config: TrainConfig, index: int) -> int:
+    """The seed of training env `index`: `seed * 1000 + index`, below every evaluation seed
     (`TrainConfig` keeps training seeds under 1,000,000 and evaluation seeds above)."""
-    return config.seed * 1000 + worker
+    return config.seed * 1000 + index
+
+
+def collector_env_seeds(config: TrainConfig, segment: int, worker: int) -> list[int]:
+    """The seeds of the `num_envs` envs of collector process `worker` in checkpoint segment
+    `segment`: consecutive training seeds, each env's its own."""
+    first = (segment * config.workers + worker) * config.num_envs
+    return [training_seed(config, first + i) for i in range(config.num_envs)]
 
 
 def _seed_everything(seed: int) -> None:
@@ -113,10 +122,9 @@ class Trainer:
 
     # -- pieces -------------------------------------------------------------------------
     def _make_collector(self):
-        config = self.config
-        offset = self.counters["segments"] * config.workers
-        env_fns = [functools.partial(make_env, config.face, config.env,
-                                     training_seed(config, offset + w))
+        config, segment = self.config, self.counters["segments"]
+        env_fns = [functools.partial(ArmGraspBatchEnv, config.face, config.env,
+                                     collector_env_seeds(config, segment, w))
                    for w in range(config.workers)]
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
                   "policy_device": config.device, "storing_device": "cpu"}
