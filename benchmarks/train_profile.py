@@ -8,7 +8,7 @@ in this process, the default update ratio) while timers wrap the real code at it
 | part | what is timed |
 |---|---|
 | env | `ArmGraspEnv.step` and `reset` of the training envs (the simulator and its render) |
-| policy | the collection policy's forward, batch 1 (with exploration) |
+| policy | the collection policy's forward, one call per step of all `num_envs` envs (with exploration) |
 | learn | the algorithm's `process_batch` and `learn` (sampling, loss, backward, optimiser) |
 | collector starts | building a collector at each checkpoint segment |
 | checkpoint | writing the checkpoint (with the replay buffer) |
@@ -72,11 +72,12 @@ def patched(owner, name: str, replacement):
         setattr(owner, name, original)
 
 
-def profile(algo: str, frames: int, torch_threads: int, out: str) -> dict:
+def profile(algo: str, frames: int, torch_threads: int, num_envs: int, out: str) -> dict:
     """Train `algo` for `frames` frames with the seams timed; the split in seconds."""
     timers = Timers()
     config = TrainConfig.from_options(algo=algo, frames=frames, eval_every=frames // 2,
-                                      eval_episodes=10, torch_threads=torch_threads, out=out)
+                                      eval_episodes=10, torch_threads=torch_threads,
+                                      num_envs=num_envs, out=out)
     with contextlib.ExitStack() as stack:
         for name in ("step", "reset"):
             stack.enter_context(patched(ArmGraspEnv, name,
@@ -98,7 +99,7 @@ def profile(algo: str, frames: int, torch_threads: int, out: str) -> dict:
         trainer.run()
         total = time.perf_counter() - start
     timers.seconds["rest"] = total - sum(timers.seconds.values())
-    return {"algo": algo, "frames": trainer.counters["frames"],
+    return {"algo": algo, "num_envs": num_envs, "frames": trainer.counters["frames"],
             "updates": trainer.counters["updates"], "total_s": round(total, 2),
             "seconds": {k: round(v, 3) for k, v in timers.seconds.items()}}
 
@@ -115,14 +116,16 @@ def markdown(record: dict) -> str:
              f"({record['machine']['usable_cores']} cores), commit `{record['git_commit']}`, "
              f"{record['utc']}, torch threads {record['torch_threads']}. "
              f"{record['note']}".rstrip(), "",
-             "Milliseconds per training frame (state, cube, one process, default update ratio: "
+             "Milliseconds per training frame (state, cube, one collector process of `envs` envs, "
+             "default update ratio: "
              "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
              "epochs of 128-frame minibatches per 200 frames for PPO):", "",
-             "| algo | frames/s | " + " | ".join(PARTS) + " | env share (no eval) |",
-             "|---" * (len(PARTS) + 3) + "|"]
+             "| algo | envs | frames/s | " + " | ".join(PARTS) + " | env share (no eval) |",
+             "|---" * (len(PARTS) + 4) + "|"]
     for row in record["rows"]:
         per_frame = [1000 * row["seconds"][p] / row["frames"] for p in PARTS]
-        lines.append(f"| {row['algo']} | {row['frames'] / row['total_s']:.1f} | "
+        lines.append(f"| {row['algo']} | {row.get('num_envs', 1)} | "
+                     f"{row['frames'] / row['total_s']:.1f} | "
                      + " | ".join(f"{v:.2f}" for v in per_frame)
                      + f" | {env_share(row):.0%} |")
     return "\n".join(lines) + "\n"
@@ -132,6 +135,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algos", nargs="+", default=["dqn", "ppo", "vdn", "mappo"])
     parser.add_argument("--frames", type=int, default=3000, help="frames per algorithm")
+    parser.add_argument("--num-envs", type=int, nargs="+", default=[1],
+                        help="the runs' num_envs option; each algorithm runs once per value")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="the runs' torch_threads option (0: torch's default)")
@@ -139,10 +144,11 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     for algo in args.algos:
-        with tempfile.TemporaryDirectory() as scratch:
-            rows.append(profile(algo, args.frames, args.torch_threads,
-                                os.path.join(scratch, "run")))
-        print(rows[-1], flush=True)
+        for num_envs in args.num_envs:
+            with tempfile.TemporaryDirectory() as scratch:
+                rows.append(profile(algo, args.frames, args.torch_threads, num_envs,
+                                    os.path.join(scratch, "run")))
+            print(rows[-1], flush=True)
     record = {"command": "python " + " ".join(sys.argv), "rows": rows, "note": args.note,
               "torch_threads": torch.get_num_threads(), **provenance()}
     write_json_atomic(os.path.join(args.out, "train_profile.json"), record)

@@ -77,3 +77,21 @@ def test_frames_per_batch_must_divide_among_envs():
 def test_seeds_must_be_given():
     with pytest.raises(ValueError, match="seeds must hold at least one seed"):
         ArmGraspBatchEnv("single", TRAINING_ENV, [])
+
+
+def test_reseeded_env_repeats_a_fresh_one():
+    """The trainer reuses its envs across checkpoint segments: after any history, reseeding
+    gives the episodes of a fresh env (on the training objects too, whose bodies are reloaded)."""
+    config = dataclasses.replace(TRAINING_ENV, object_set="train", num_objects=3)
+    used = ArmGraspBatchEnv("single", config, [3, 4])
+    used.rollout(150, break_when_any_done=False)
+    used.reseed([11, 12])
+    torch.manual_seed(2)
+    after_history = used.rollout(100, break_when_any_done=False)
+    torch.manual_seed(2)
+    fresh = ArmGraspBatchEnv("single", config, [11, 12]).rollout(100, break_when_any_done=False)
+    assert after_history["next", "done"].any()
+    for key in fresh.keys(True, True):
+        assert torch.equal(after_history.get(key), fresh.get(key)), key
+    with pytest.raises(ValueError, match=r"seeds must hold one seed per env \(2\), got 1"):
+        used.reseed([1])

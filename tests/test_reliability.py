@@ -158,6 +158,17 @@ def test_prioritized_and_memmap_buffers_resume_exactly(tmp_path, changes):
     assert_same_run(part.out, whole.out)
 
 
+@pytest.mark.parametrize("changes", [{}, dict(memmap=True)], ids=["memory", "memmap"])
+def test_a_checkpoint_holds_the_filled_rows_of_the_buffer_only(tmp_path, changes):
+    """Not the whole capacity (1000 rows here) when 200 frames were collected."""
+    config = tiny(tmp_path / "run", frames=200, eval_every=200, **changes)
+    Trainer(config).run()
+    storage = load_checkpoint(config.out)["buffer"]["_storage"]
+    assert storage["_len"] == 200
+    observations = storage["_storage"]["observation"]
+    assert observations.shape[0] == 200
+
+
 def test_a_prefetching_buffer_checkpoints_and_resumes(tmp_path):
     """Its queue of prefetched samples (TensorDicts) goes through the plain format too. Not
     compared with an uninterrupted run: the prefetch thread draws from torch's RNG while the

@@ -69,7 +69,7 @@ class ArmGraspBatchEnv(EnvBase):
             self.envs = [ArmGraspSingleAgentEnv(face, **kwargs) for _ in seeds]
         self._last: list = [None] * len(seeds)  # each env's latest observation
         self._make_specs(self.envs[0], len(seeds))
-        self._seed_all(seeds)
+        self.reseed(seeds)
 
     # -- specs ----------------------------------------------------------------------------
     def _make_specs(self, env, k: int) -> None:
@@ -111,14 +111,18 @@ class ArmGraspBatchEnv(EnvBase):
         return Bounded(-1.0, 1.0, shape=(*batch, *space.shape), dtype=torch.float32)
 
     # -- seeding --------------------------------------------------------------------------
-    def _seed_all(self, seeds: list[int]) -> None:
+    def reseed(self, seeds: list[int]) -> None:
+        """Seed env `i` with `seeds[i]`: its next episodes are those of a fresh env so seeded."""
+        if len(seeds) != len(self.envs):
+            raise ValueError(f"seeds must hold one seed per env ({len(self.envs)}), got "
+                             f"{len(seeds)}")
         for env, seed in zip(self.envs, seeds):
             env.reset(seed=int(seed))  # as a wrapper's set_seed does; episodes start at reset
 
     def _set_seed(self, seed: int | None) -> None:
         """Env `i` seeded `seed + i`."""
         if seed is not None:
-            self._seed_all([seed + i for i in range(len(self.envs))])
+            self.reseed([seed + i for i in range(len(self.envs))])
 
     # -- reset and step -------------------------------------------------------------------
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:

@@ -1,7 +1,8 @@
 """Checkpoints that run nothing when read, and survive a crash, a corrupt file or a full disk.
 
 A checkpoint holds the modules' and optimizer's state dicts, the run's counters, every RNG
-(python, numpy, torch) and, when replay is on, the replay buffer's contents. It is written as
+(python, numpy, torch) and, when replay is on, the replay buffer's filled rows
+(`buffer_state`). It is written as
 tensors and plain containers only (numbers, strings, bytes, None, lists, tuples, dicts) and read
 with `torch.load(weights_only=True)`, so a crafted file cannot execute code: the few values
 that are not plain (numpy's RNG array, a prioritized sampler's segment trees, the TensorDicts a
@@ -127,6 +128,46 @@ def _rebuild(tagged: dict):
         tree.__setstate__((tagged["leaves"].numpy().copy(),))
         return tree
     raise ValueError(f"unknown tagged value {kind!r}")
+
+
+# -- replay buffers -----------------------------------------------------------------------
+def buffer_state(buffer) -> dict:
+    """`buffer.state_dict()` with its storage cut to the rows it holds.
+
+    A lazy storage is allocated at full capacity on its first write, so its state dict holds
+    `buffer_size` rows however few are filled: 100,000 rows in every checkpoint of a run that
+    has seen 5,000 frames (the joints study's run directories reached 20 GB).
+    """
+    state = buffer.state_dict()
+    storage = state["_storage"]
+    if isinstance(storage.get("_storage"), (dict, torch.Tensor)):
+        storage["_storage"] = _map_rows(storage["_storage"], lambda t: t[:storage["_len"]])
+    return state
+
+
+def load_buffer_state(buffer, state: dict) -> None:
+    """Inverse of `buffer_state`: the rows back in a storage of the buffer's capacity."""
+    storage = state["_storage"]
+    capacity = buffer._storage.max_size
+    if isinstance(storage.get("_storage"), (dict, torch.Tensor)):
+        storage["_storage"] = _map_rows(storage["_storage"],
+                                        lambda t: _padded(t, capacity))
+    buffer.load_state_dict(state)
+
+
+def _padded(rows: torch.Tensor, capacity: int) -> torch.Tensor:
+    full = torch.zeros((capacity, *rows.shape[1:]), dtype=rows.dtype)
+    full[:len(rows)] = rows
+    return full
+
+
+def _map_rows(value, function):
+    """`function` applied to every tensor of a (nested) storage state dict."""
+    if isinstance(value, torch.Tensor):
+        return function(value)
+    items = ((key, _map_rows(item, function)) for key, item in value.items())
+    return _with_metadata(OrderedDict(items), value) if isinstance(value, OrderedDict) \
+        else dict(items)
 
 
 # -- files --------------------------------------------------------------------------------

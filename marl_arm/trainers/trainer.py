@@ -33,7 +33,9 @@ from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.checkpoint import (
     PREVIOUS_NAME,
     CheckpointError,
+    buffer_state,
     has_checkpoint,
+    load_buffer_state,
     load_checkpoint,
     load_resumable,
     rng_state,
@@ -119,17 +121,26 @@ class Trainer:
         self.eval_env = ArmGraspEnv(**vars(config.env))
         self.keys = self.agent.keys
         self.last_eval: dict | None = None
+        self._envs: ArmGraspBatchEnv | None = None  # the collector's envs, with workers == 1
 
     # -- pieces -------------------------------------------------------------------------
     def _make_collector(self):
         config, segment = self.config, self.counters["segments"]
-        env_fns = [functools.partial(ArmGraspBatchEnv, config.face, config.env,
-                                     collector_env_seeds(config, segment, w))
-                   for w in range(config.workers)]
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
                   "policy_device": config.device, "storing_device": "cpu"}
         if config.workers == 1:
-            return Collector(env_fns[0](), self.agent.collector_policy, **common)
+            # The envs live as long as the trainer and are reseeded at each segment: building
+            # them loads their URDFs (about 0.1 s an env), and a reseeded env gives the
+            # episodes a fresh one would (tests/test_batched_env.py).
+            seeds = collector_env_seeds(config, segment, 0)
+            if self._envs is None:
+                self._envs = ArmGraspBatchEnv(config.face, config.env, seeds)
+            else:
+                self._envs.reseed(seeds)
+            return Collector(self._envs, self.agent.collector_policy, **common)
+        env_fns = [functools.partial(ArmGraspBatchEnv, config.face, config.env,
+                                     collector_env_seeds(config, segment, w))
+                   for w in range(config.workers)]
         collector_class = MultiAsyncCollector if config.async_collection else MultiSyncCollector
         return collector_class(env_fns, self.agent.collector_policy, **common)
 
@@ -153,6 +164,9 @@ class Trainer:
         try:
             return self._run_to_the_end()
         finally:
+            if self._envs is not None:
+                self._envs.close()
+                self._envs = None
             self._claim.release()
 
     def _run_to_the_end(self) -> dict:
@@ -195,7 +209,7 @@ class Trainer:
                     bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
                     return
         finally:
-            collector.shutdown()
+            collector.shutdown(close_env=False)  # the in-process envs serve the next segment
 
     def _stop_if_diverged(self, loss: float | None) -> None:
         """A NaN or infinite loss ends the run, recorded as an `error` row of the metrics."""
@@ -226,7 +240,7 @@ class Trainer:
         return {"config": self.config.to_dict(), "counters": dict(self.counters),
                 "modules": {k: m.state_dict() for k, m in self.agent.modules().items()},
                 "optimizer": self.optimizer.state_dict(), "rng": rng_state(),
-                "buffer": self.buffer.state_dict() if self.buffer is not None else None,
+                "buffer": buffer_state(self.buffer) if self.buffer is not None else None,
                 "last_eval": self.last_eval}
 
     def _restore(self, payload: dict) -> None:
@@ -241,7 +255,7 @@ class Trainer:
             module.load_state_dict(payload["modules"][name])
         self.optimizer.load_state_dict(payload["optimizer"])
         if self.buffer is not None and payload["buffer"] is not None:
-            self.buffer.load_state_dict(payload["buffer"])
+            load_buffer_state(self.buffer, payload["buffer"])
         self.counters = dict(payload["counters"])
         self.last_eval = payload.get("last_eval")
         set_rng_state(payload["rng"])
