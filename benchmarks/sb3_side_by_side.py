@@ -124,6 +124,8 @@ DIFFERENCES = """\
   `TimeLimit.truncated` info) and the stored `terminal_observation`.
 - **Replay sampling.** Both uniform with replacement (TorchRL `RandomSampler`, SB3
   `np.random.randint`).
+- **Same**: the network (256x256 ReLU, PyTorch's default initialisation on both: SB3's
+  `QNetwork` has no orthogonal init) and Adam (eps 1e-8 on both).
 
 **PPO**
 - **Critic loss.** Ours: TorchRL `ClipPPOLoss` defaults, Huber (`loss_critic_type="smooth_l1"`)
@@ -132,8 +134,9 @@ DIFFERENCES = """\
   value errors often exceed 1, where ours' critic gradient is bounded and SB3's is not.
 - **Value clipping.** Neither: ours `clip_value=None` (TorchRL's default), SB3
   `clip_range_vf=None`.
-- **Advantage normalisation.** Both per minibatch: ours `normalize_advantage=True` ((A - mean) /
-  std, population std floored at 1e-4), SB3 `normalize_advantage=True` (sample std + 1e-8).
+- **Advantage normalisation.** Both per minibatch, (A - mean) / std with the sample std: ours
+  `normalize_advantage=True` (TorchRL `_standardize`, std floored at 1e-6; our batches carry no
+  `shifted_valid` mask), SB3 `normalize_advantage=True` (std + 1e-8).
 - **Gradient clipping.** Ours: norm 1.0 (`clipped_ppo.GRADIENT_CLIP_NORM`); SB3: 0.5
   (`max_grad_norm` default).
 - **Optimiser.** Ours: Adam, eps 1e-8 (PyTorch's default); SB3's `ActorCriticPolicy`: Adam with
@@ -142,7 +145,8 @@ DIFFERENCES = """\
   orthogonal (`ortho_init=True`), gain sqrt(2) for the hidden layers, 0.01 for the action
   logits, 1 for the value head, so its initial policy is near uniform.
 - **Observation standardisation.** Ours fixed as for DQN; SB3 `VecNormalize` running
-  statistics, clipped at +-10, frozen within a rollout (observations are stored standardised).
+  statistics, clipped at +-10; each observation is stored standardised with the statistics of
+  its step, so the 4 epochs see a rollout as it was collected.
 - **Truncation.** Both bootstrap at the time limit: ours through TorchRL's GAE on the next
   observation's value with the trace cut at `done`; SB3 by adding gamma x V(terminal
   observation) to the last reward (`OnPolicyAlgorithm.collect_rollouts`).
@@ -266,9 +270,12 @@ def evaluate_sb3(model, normalizer, algo: str, episodes: int) -> dict:
 
 
 def run_sb3(algo: str, seed: int, frames: int, episodes: int) -> dict:
-    # imported before the clock starts, as ours is (`run_ours`)
+    # imported before the clock starts, as ours is (`run_ours`): `training_env_kwargs` imports
+    # marl_arm.trainers (TorchRL), which took 2 of the 2.8 s of a first `build_sb3`
     import stable_baselines3.common.env_util  # noqa: F401
     import stable_baselines3.common.vec_env  # noqa: F401
+
+    training_env_kwargs()
 
     torch.set_num_threads(1)
     start = time.perf_counter()
@@ -429,7 +436,7 @@ def markdown(record: dict) -> str:
     lines += verdicts(record["summary"])
     lines += ["", "## How the learners differ at these settings", "",
               "Read from both sources (ours and TorchRL 0.14.1's objectives; SB3's installed "
-              "package), not assumed.", "", DIFFERENCES]
+              "package), not assumed.", "", record["differences"]]
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -461,10 +468,20 @@ def main() -> None:
                         help="held-out evaluation episodes per run, seeded from 1,000,000")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--out", default="results/speed", help="folder for the results")
+    parser.add_argument("--redraw", action="store_true",
+                        help="rewrite the markdown from the JSON in --out, with this file's "
+                             "list of differences (trains nothing)")
     parser.add_argument("--one", nargs=3, metavar=("ALGO", "LIBRARY", "SEED"),
                         help=argparse.SUPPRESS)
     parser.add_argument("--row-out", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.redraw:
+        path = os.path.join(args.out, "sb3_side_by_side.json")
+        with open(path) as stream:
+            record = {**json.load(stream), "differences": DIFFERENCES}
+        write_json_atomic(path, record)
+        write_text_atomic(os.path.join(args.out, "sb3_side_by_side.md"), markdown(record))
+        return
     if "sb3" in args.libraries or args.one:
         require_sb3()
     if args.one:
