@@ -45,7 +45,7 @@ class TrainConfig:
     frames_per_batch: int = option(200, "steps collected between updates")
     seed: int = option(0, "seed of training (episodes, networks, sampling)")
     workers: int = option(1, "collector processes (1: in this process)")
-    num_envs: int = option(1, "envs stepped together in each collector process (the policy "
+    num_envs: int = option(4, "envs stepped together in each collector process (the policy "
                               "acts for all of them at once)")
     async_collection: bool = option(False, "with workers > 1, collect asynchronously")
     batch_size: int = option(128, "minibatch size")
@@ -94,20 +94,20 @@ class TrainConfig:
                              f"({self.frames})")
         if not 0 <= self.seed < 1000:
             raise ValueError(f"seed must be in [0, 999] (training episodes are seeded "
-                             f"seed * 1000 + worker), got {self.seed}")
+                             f"seed * 1000 + env), got {self.seed}")
         if self.eval_seed < 1_000_000:
             raise ValueError(f"eval_seed must be at least 1000000, above every training seed, "
                              f"got {self.eval_seed}")
-        if self.frames_per_batch % (self.workers * self.num_envs):
-            raise ValueError(f"frames_per_batch ({self.frames_per_batch}) must be a multiple of "
-                             f"workers x num_envs ({self.workers} x {self.num_envs}): each env "
-                             f"steps the same number of times per batch")
         segments = -(-self.frames // min(self.eval_every, self.frames))
         if segments * self.workers * self.num_envs > 1000:
             raise ValueError(f"frames / eval_every * workers * num_envs must be at most 1000 "
                              f"(each segment between checkpoints seeds its envs afresh within "
                              f"the run's 1000 training seeds), got {segments} segments x "
                              f"{self.workers} x {self.num_envs}")
+        if self.frames_per_batch % (self.workers * self.num_envs):
+            raise ValueError(f"frames_per_batch ({self.frames_per_batch}) must be a multiple of "
+                             f"workers x num_envs ({self.workers} x {self.num_envs}): each env "
+                             f"steps the same number of times per batch")
 
     def _check_ranges(self) -> None:
         check_unit_interval("lr", self.lr)

@@ -105,7 +105,10 @@ class Trainer:
             torch.set_num_threads(config.torch_threads)
         _seed_everything(config.seed)
         self.agent = build_agent(config)
-        self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr)
+        # fused: one kernel for every parameter, 0.11 ms a step of the MLP's instead of 0.29 at
+        # one thread; the update is the learner's hot path (`benchmarks/train_profile.py`)
+        self.optimizer = torch.optim.Adam(self.agent.loss.parameters(), lr=config.lr,
+                                          fused=True)
         self.buffer = self.agent.buffer
         self.counters = {"frames": 0, "updates": 0, "batches": 0, "starts": 0, "segments": 0,
                          "next_eval": config.eval_every, "wall_s": 0.0}
@@ -209,7 +212,8 @@ class Trainer:
                     bar.set_postfix(fps=f"{values['fps']:.0f}", eval=self._eval_label())
                     return
         finally:
-            collector.shutdown(close_env=False)  # the in-process envs serve the next segment
+            # the in-process envs serve the next segment; worker processes end with theirs
+            collector.shutdown(close_env=self._envs is None)
 
     def _stop_if_diverged(self, loss: float | None) -> None:
         """A NaN or infinite loss ends the run, recorded as an `error` row of the metrics."""

@@ -20,7 +20,7 @@ _ROWS = [
     ("replay, 1 process", {"replay": True, "collectors": 1, "sampling_threads": 0},
      dict(replay=True, workers=1), {"converging_h": 7.5, "threads": 2}),
     ("replay, 2 collector processes", {"replay": True, "collectors": 2, "sampling_threads": 0},
-     dict(replay=True, workers=2), {}),
+     dict(replay=True, workers=2, num_envs=2), {}),  # the same 4 envs, in 2 processes
     ("replay, 2 sampling threads", {"replay": True, "collectors": 1, "sampling_threads": 2},
      dict(replay=True, prefetch=2), {}),
     ("no replay", {"replay": False, "collectors": 1, "sampling_threads": 0},
