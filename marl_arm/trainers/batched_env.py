@@ -137,7 +137,8 @@ class ArmGraspBatchEnv(EnvBase):
         return self._output(observations, None, np.zeros(k, bool), np.zeros(k, bool))
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get(GROUP, tensordict).get("action").numpy()
+        actions = tensordict.get(GROUP) if self.face == GROUP else tensordict
+        action = actions.get("action").numpy()  # (k,), (k, m) or (k, m, 1)
         k = len(self.envs)
         rewards = np.empty(k, np.float32)
         terminated, truncated = np.empty(k, bool), np.empty(k, bool)
