@@ -62,6 +62,7 @@ import importlib.metadata
 import json
 import math
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -407,17 +408,20 @@ def markdown(record: dict) -> str:
              f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`. "
              f"Held-out success on {record['episodes']} episodes seeded from 1,000,000 (the "
              f"same episodes for every row), deterministic actions, with its Wilson 95% "
-             f"interval. Wall clock: set-up plus training, evaluations excluded.", "",
+             f"interval. Wall clock: set-up plus training, evaluations excluded. The load "
+             f"average counts this benchmark's own run (1) and whatever else the machine ran; "
+             f"above 2, the second core was busy too.", "",
              "| algo | library | seed | wall clock s | of it set-up s | frames/s | updates | "
-             "success [95% CI] | steps per success |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "success [95% CI] | steps per success | load average at start |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for row in record["rows"]:
         final = row["final"]
         lines.append(f"| {row['algo']} | {row['library']} | {row['seed']} | "
                      f"{row['wall_s']:.1f} | {row['setup_s']:.1f} | {row['fps']:.1f} | "
                      f"{row['updates']} | {final['success_rate']:.2f} "
                      f"[{final['success_ci95_low']:.2f}, {final['success_ci95_high']:.2f}] | "
-                     f"{_fmt(final['mean_success_steps'], 1)} |")
+                     f"{_fmt(final['mean_success_steps'], 1)} | "
+                     f"{row['loadavg_start'][0]:.2f} |")
     lines += ["", "| algo | library | runs | mean wall clock s | mean training s | "
               "mean frames/s | ours / SB3 wall clock | success IQM [95% CI] | "
               "steps per success |", "|---|---|---|---|---|---|---|---|---|"]
@@ -492,7 +496,7 @@ def main() -> None:
     load = [round(x, 2) for x in os.getloadavg()]
     origin = provenance()
     origin["versions"] = {**origin["versions"], **versions()}
-    command = "python " + " ".join(sys.argv)
+    command = "python " + shlex.join(sys.argv)
     rows = []
     for seed in args.seeds:
         for algo in args.algos:
