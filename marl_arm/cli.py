@@ -74,7 +74,8 @@ def _bench(args: argparse.Namespace) -> None:
     from marl_arm.bench import BenchOptions, run_study
 
     options = BenchOptions(study=args.study, profile=args.profile, seeds=args.seeds,
-                           workers=args.workers, ray_address=args.ray_address, out=args.out)
+                           workers=args.workers, ray_address=args.ray_address, out=args.out,
+                           rows=tuple(args.rows) if args.rows else None)
     command = "marl-arm " + " ".join(args.argv)
     for study in options.studies():
         run_study(study, options, command)
@@ -153,6 +154,8 @@ def _add_bench_parsers(commands) -> None:
     bench.add_argument("--ray-address", default=None,
                        help="run each job as a Ray task on this cluster ('local' starts one)")
     bench.add_argument("--out", default="results", help="results folder (default: results)")
+    bench.add_argument("--rows", nargs="+", default=None, metavar="LABEL",
+                       help="run only these rows of the study, by label (default: all)")
     bench.set_defaults(run=_bench)
     plot = commands.add_parser("plot", help="redraw a study's table and plots from its runs.jsonl")
     plot.add_argument("study", help=f"one of {', '.join(studies)}")

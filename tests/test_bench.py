@@ -293,3 +293,14 @@ def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys
     assert "(stale: trained at commit" in capsys.readouterr().out
     assert "**Stale** (as of this table's last redraw): trained at commit" in \
         (study_dir / "table.md").read_text()
+
+
+def test_rows_picks_a_subset_of_a_study_by_label(tmp_path):
+    jobs = plan_jobs("action-space", "quick", 2, str(tmp_path), rows=("dqn", "vdn"))
+    assert sorted({j["label"] for j in jobs if j["kind"] == "train"}) == ["dqn", "vdn"]
+    assert sum(j["kind"] == "train" for j in jobs) == 4
+    with pytest.raises(ValueError, match=r"rows must be labels of action-space's rows .*'dqn'.*"
+                                         r"got \['dqn', 'DQN'\]"):
+        BenchOptions(study="action-space", rows=("dqn", "DQN"))
+    with pytest.raises(ValueError, match="not of 'all'"):
+        BenchOptions(study="all", rows=("dqn",))

@@ -44,11 +44,20 @@ class BenchOptions:
     workers: int = 1
     ray_address: str | None = None
     out: str = "results"
+    rows: tuple[str, ...] | None = None  # row labels to run (None: every row)
 
     def __post_init__(self):
         if self.study != "all":
             get_study(self.study)
         check_profile(self.profile)
+        if self.rows is not None:
+            if self.study == "all":
+                raise ValueError("rows picks rows of one study, not of 'all'")
+            labels = [spec.label for spec in get_study(self.study).rows(self.profile)]
+            unknown = [row for row in self.rows if row not in labels]
+            if unknown or not self.rows:
+                raise ValueError(f"rows must be labels of {self.study}'s rows {labels}, got "
+                                 f"{list(self.rows)}")
         if self.seeds is not None and (isinstance(self.seeds, bool) or self.seeds < 1):
             raise ValueError(f"seeds must be a positive integer, got {self.seeds!r}")
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or \
@@ -59,15 +68,19 @@ class BenchOptions:
         return list(STUDIES) if self.study == "all" else [self.study]
 
 
-def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str) -> list[dict]:
-    """Every job of a study under a profile: each row once per seed, then the baselines, on
-    the env config of the learned rows (`Study.baseline_envs`)."""
+def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
+              rows: tuple[str, ...] | None = None) -> list[dict]:
+    """Every job of a study under a profile: each row once per seed (only the rows labelled
+    `rows`, when given), then the baselines, on the env config of the learned rows
+    (`Study.baseline_envs`)."""
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
     runs_dir = os.path.join(out, study_name, "runs", profile)
     jobs = []
     for spec in study.rows(profile):
+        if rows is not None and spec.label not in rows:
+            continue
         for seed in range(seeds):
             name = f"{_slug(spec.label)}-seed{seed}"
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
@@ -94,7 +107,7 @@ def _slug(text: str) -> str:
 
 def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     """Run every unfinished job of a study, then write its runs, table, plots and meta."""
-    jobs = plan_jobs(study_name, options.profile, options.seeds, options.out)
+    jobs = plan_jobs(study_name, options.profile, options.seeds, options.out, options.rows)
     study_dir = os.path.join(options.out, study_name)
     os.makedirs(study_dir, exist_ok=True)
     pending = [job for job in jobs if not is_finished(job)]
