@@ -8,7 +8,7 @@ in this process, the default update ratio) while timers wrap the real code at it
 | part | what is timed |
 |---|---|
 | env | `ArmGraspEnv.step` and `reset` of the training envs (the simulator and its render) |
-| policy | the collection policy's forward, one call per step of all `num_envs` envs (with exploration) |
+| policy | the collection policy's forward, one call for all envs' step (with exploration) |
 | learn | the algorithm's `process_batch` and `learn` (sampling, loss, backward, optimiser) |
 | collector starts | building a collector at each checkpoint segment |
 | checkpoint | writing the checkpoint (with the replay buffer) |
@@ -16,26 +16,24 @@ in this process, the default update ratio) while timers wrap the real code at it
 | rest | everything else: the collector's and tensordict's own work, logging, the progress bar |
 
 The env's share is over the wall clock without the evaluations, the goal of the throughput work
-being that the env dominates it.
+being that the env dominates it. Each row trains in a fresh process. With `--baseline-tree` (a
+checkout of another commit, say in a git worktree) every row runs on that code too, right after
+this code's, and the table gives this code's frames/s over the baseline's; the baseline runs at
+its own defaults (`num_envs` only where it has the option).
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
 import functools
+import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
 
-import torch
-
-import marl_arm.trainers.trainer as trainer_module
-from marl_arm.atomic import write_json_atomic, write_text_atomic
-from marl_arm.envs.arm_grasp import ArmGraspEnv
-from marl_arm.provenance import provenance
-from marl_arm.trainers import TrainConfig, Trainer
-
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PARTS = ("env", "policy", "learn", "collector starts", "checkpoint", "evaluation", "rest")
 
 
@@ -72,12 +70,19 @@ def patched(owner, name: str, replacement):
         setattr(owner, name, original)
 
 
-def profile(algo: str, frames: int, torch_threads: int, num_envs: int, out: str) -> dict:
-    """Train `algo` for `frames` frames with the seams timed; the split in seconds."""
+def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str) -> dict:
+    """Train `algo` for `frames` frames with the seams timed; the split in seconds. Imports the
+    `marl_arm` first on `sys.path` (this tree's, or a baseline's)."""
+    import marl_arm.trainers.trainer as trainer_module
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+    from marl_arm.trainers import TrainConfig, Trainer
+
     timers = Timers()
-    config = TrainConfig.from_options(algo=algo, frames=frames, eval_every=frames // 2,
-                                      eval_episodes=10, torch_threads=torch_threads,
-                                      num_envs=num_envs, out=out)
+    options = dict(algo=algo, frames=frames, eval_every=frames // 2, eval_episodes=10,
+                   torch_threads=torch_threads, out=out)
+    if num_envs is not None:
+        options["num_envs"] = num_envs
+    config = TrainConfig.from_options(**options)
     with contextlib.ExitStack() as stack:
         for name in ("step", "reset"):
             stack.enter_context(patched(ArmGraspEnv, name,
@@ -99,7 +104,8 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int, out: str)
         trainer.run()
         total = time.perf_counter() - start
     timers.seconds["rest"] = total - sum(timers.seconds.values())
-    return {"algo": algo, "num_envs": num_envs, "frames": trainer.counters["frames"],
+    return {"algo": algo, "num_envs": getattr(config, "num_envs", 1),
+            "frames": trainer.counters["frames"],
             "updates": trainer.counters["updates"], "total_s": round(total, 2),
             "seconds": {k: round(v, 3) for k, v in timers.seconds.items()}}
 
@@ -120,37 +126,80 @@ def markdown(record: dict) -> str:
              "default update ratio: "
              "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
              "epochs of 128-frame minibatches per 200 frames for PPO):", "",
-             "| algo | envs | frames/s | " + " | ".join(PARTS) + " | env share (no eval) |",
-             "|---" * (len(PARTS) + 4) + "|"]
+             "| code | algo | envs | frames/s | " + " | ".join(PARTS)
+             + " | env share (no eval) | frames/s vs baseline |",
+             "|---" * (len(PARTS) + 6) + "|"]
+    baseline = {row["algo"]: row for row in record["rows"] if row["code"] != "this"}
     for row in record["rows"]:
         per_frame = [1000 * row["seconds"][p] / row["frames"] for p in PARTS]
-        lines.append(f"| {row['algo']} | {row.get('num_envs', 1)} | "
-                     f"{row['frames'] / row['total_s']:.1f} | "
+        fps = row["frames"] / row["total_s"]
+        before = baseline.get(row["algo"]) if row["code"] == "this" else None
+        ratio = f"{fps / (before['frames'] / before['total_s']):.2f}x" if before else ""
+        lines.append(f"| {row['code']} | {row['algo']} | {row['num_envs']} | {fps:.1f} | "
                      + " | ".join(f"{v:.2f}" for v in per_frame)
-                     + f" | {env_share(row):.0%} |")
+                     + f" | {env_share(row):.0%} | {ratio} |")
     return "\n".join(lines) + "\n"
+
+
+def _profile_in_a_process(code_root: str, algo: str, frames: int, torch_threads: int,
+                          num_envs: int | None) -> dict:
+    """`profile` in a fresh process importing the `marl_arm` of `code_root`."""
+    command = [sys.executable, os.path.abspath(__file__), "--one", algo, "--frames", str(frames),
+               "--torch-threads", str(torch_threads), "--code-root", code_root]
+    if num_envs is not None:
+        command += ["--num-envs", str(num_envs)]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode:
+        raise RuntimeError(f"profiling {algo} on {code_root} failed:\n{result.stderr[-3000:]}")
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def _commit_of(tree: str) -> str:
+    return subprocess.run(["git", "rev-parse", "HEAD"], cwd=tree, capture_output=True,
+                          text=True, check=True).stdout.strip()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algos", nargs="+", default=["dqn", "ppo", "vdn", "mappo"])
     parser.add_argument("--frames", type=int, default=3000, help="frames per algorithm")
-    parser.add_argument("--num-envs", type=int, nargs="+", default=[1],
-                        help="the runs' num_envs option; each algorithm runs once per value")
+    parser.add_argument("--num-envs", type=int, nargs="+", default=None,
+                        help="the runs' num_envs option, each algorithm once per value "
+                             "(default: the training default)")
+    parser.add_argument("--baseline-tree", default=None,
+                        help="a checkout of another commit to profile after each row")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="the runs' torch_threads option (0: torch's default)")
     parser.add_argument("--out", default="results/speed", help="folder for the results")
+    parser.add_argument("--one", default=None, help=argparse.SUPPRESS)  # a child process's row
+    parser.add_argument("--code-root", default=ROOT, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.one:
+        sys.path.insert(0, args.code_root)
+        with tempfile.TemporaryDirectory() as scratch:
+            row = profile(args.one, args.frames, args.torch_threads,
+                          args.num_envs[0] if args.num_envs else None,
+                          os.path.join(scratch, "run"))
+        print(json.dumps(row))
+        return
+    sys.path.insert(0, ROOT)
+    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.provenance import provenance
+
     rows = []
     for algo in args.algos:
-        for num_envs in args.num_envs:
-            with tempfile.TemporaryDirectory() as scratch:
-                rows.append(profile(algo, args.frames, args.torch_threads, num_envs,
-                                    os.path.join(scratch, "run")))
+        for num_envs in args.num_envs or [None]:
+            row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads, num_envs)
+            rows.append({"code": "this", **row})
+            print(rows[-1], flush=True)
+        if args.baseline_tree:
+            tree = os.path.abspath(args.baseline_tree)
+            row = _profile_in_a_process(tree, algo, args.frames, args.torch_threads, None)
+            rows.append({"code": _commit_of(tree)[:12], **row})
             print(rows[-1], flush=True)
     record = {"command": "python " + " ".join(sys.argv), "rows": rows, "note": args.note,
-              "torch_threads": torch.get_num_threads(), **provenance()}
+              "torch_threads": args.torch_threads, **provenance()}
     write_json_atomic(os.path.join(args.out, "train_profile.json"), record)
     write_text_atomic(os.path.join(args.out, "train_profile.md"), markdown(record))
     print(markdown(record))
