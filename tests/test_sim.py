@@ -152,3 +152,35 @@ def test_env_starts_in_a_spawned_worker():
     with context.Pool(1) as pool:
         reward = pool.apply(_build_and_step, ({"obs_type": "state", "object_set": "cube"},))
     assert reward == pytest.approx(-0.01)
+
+
+def _projected_pixels(camera, corners_m) -> tuple[np.ndarray, float]:
+    """Pixel coordinates of world points through `camera`'s matrices, and the area (pixels^2)
+    of their bounding box."""
+    view = np.array(camera._view).reshape(4, 4).T  # pybullet's matrices are column-major
+    projection = np.array(camera._projection).reshape(4, 4).T
+    points = np.c_[corners_m, np.ones(len(corners_m))] @ (projection @ view).T
+    ndc = points[:, :2] / points[:, 3:]
+    pixels = (ndc + 1) / 2 * camera.image_size
+    extent = pixels.max(0) - pixels.min(0)
+    return pixels, float(extent[0] * extent[1])
+
+
+def test_the_tray_view_shows_the_object_larger_and_whole():
+    """`camera="tray"` narrows the view onto where objects lie: the cube's projected box is at
+    least 1.8x the wide view's in area, and it stays inside the image wherever it is placed."""
+    from itertools import product
+
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+
+    envs = {view: ArmGraspEnv(camera=view, object_set="cube") for view in ("wide", "tray")}
+    for seed in range(10):
+        areas = {}
+        for view, env in envs.items():
+            env.reset(seed=seed)
+            scene = env.scene
+            low, high = scene._p.getAABB(scene.objects[0])
+            corners = np.array(list(product(*zip(low, high))))
+            pixels, areas[view] = _projected_pixels(scene.camera, corners)
+            assert (pixels >= 0).all() and (pixels <= scene.camera.image_size).all(), view
+        assert areas["tray"] >= 1.8 * areas["wide"], (seed, areas)

@@ -12,7 +12,7 @@
 | Info (each agent) | `is_success`, `lift_height` (m), `grasp_attempted`, `cycle` |
 
 Arguments (all keyword, the same on every face; see `ArmGraspConfig` for defaults and ranges):
-`robot`, `num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `object_set`,
+`robot`, `num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `camera`, `object_set`,
 `num_objects`, `max_cycles`, `reward_mode`, `render_mode` and the physics knobs of `ArmGraspConfig`.
 
 While the wrist pitch J5 is not an agent it keeps the gripper pointing down (the robot's
@@ -68,6 +68,7 @@ class ArmGraspEnv(ParallelEnv):
         self.scene = ArmScene(SceneSpec(object_set=self.config.object_set,
                                         num_objects=self.config.num_objects,
                                         image_size=self.config.image_size,
+                                        camera=self.config.camera,
                                         gui=self.render_mode == "human"), self.robot)
         self._origin_m = np.array([*TRAY_CENTRE_XY_M, self.scene.floor_z_m])
         self._rng: np.random.Generator | None = None

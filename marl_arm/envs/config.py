@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from marl_arm.robots import ROBOTS
 from marl_arm.sim.assets import OBJECT_SETS
+from marl_arm.sim.camera import CAMERA_VIEWS
 
 OBS_TYPES = ("pixels", "state")
 REWARD_MODES = ("sparse", "shaped")
@@ -31,6 +32,8 @@ class ArmGraspConfig:
         continuous: give each agent `Box(-1, 1, (1,))` (scaled by `delta`) instead of discrete.
         obs_type: `"pixels"` (HxWx3 uint8 camera image) or `"state"` (float32 vector).
         image_size: camera image width and height, pixels (16..512).
+        camera: the camera's view: `"wide"` (the whole tray and its walls) or `"tray"` (narrowed
+            onto where objects lie, an object about twice as many pixels across).
         object_set: `"train"`, `"test"` (held-out random objects) or `"cube"`.
         num_objects: objects in the tray per episode (1..5); lifting any one succeeds.
         max_cycles: steps before the episode is truncated.
@@ -55,6 +58,7 @@ class ArmGraspConfig:
     continuous: bool = False
     obs_type: str = "pixels"
     image_size: int = 64
+    camera: str = "wide"
     object_set: str = "train"
     num_objects: int = 1
     max_cycles: int = 100
@@ -79,6 +83,7 @@ class ArmGraspConfig:
         _check_choice("obs_type", self.obs_type, OBS_TYPES)
         _check_int("image_size", self.image_size, 16, 512)
         _check_choice("object_set", self.object_set, OBJECT_SETS)
+        _check_choice("camera", self.camera, tuple(CAMERA_VIEWS))
         _check_int("num_objects", self.num_objects, 1, 5)
         _check_int("max_cycles", self.max_cycles, 1, 100_000)
         _check_choice("reward_mode", self.reward_mode, REWARD_MODES)

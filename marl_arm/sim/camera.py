@@ -1,17 +1,33 @@
 """The fixed camera above the tray.
 
 It looks down at the tray from the side opposite the arm, tilted so that the gripper's height shows
-in the image and the object stays visible under the gripper. Rendering uses pybullet's
-TinyRenderer without the segmentation mask (the mask costs time and nobody reads it).
+in the image and the object stays visible under the gripper. Two views (`CAMERA_VIEWS`):
+`"wide"` shows the whole tray with its walls, the object about 3 pixels across in a 64x64 image;
+`"tray"` narrows the field of view onto the area where objects are placed and the gripper's
+approach, the object about 5 pixels across. Rendering uses pybullet's TinyRenderer without the
+segmentation mask (the mask costs time and nobody reads it).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-EYE_M = (1.05, 0.075, 0.45)
-TARGET_M = (0.60, 0.075, -0.17)
-UP = (-1.0, 0.0, 0.0)
-FOV_DEG = 58.0
+
+@dataclass(frozen=True)
+class CameraView:
+    """Where the camera stands and what it sees: points in metres, field of view in degrees."""
+
+    eye_m: tuple[float, float, float]
+    target_m: tuple[float, float, float]
+    fov_deg: float
+    up: tuple[float, float, float] = (-1.0, 0.0, 0.0)  # the image's top points at the arm
+
+
+CAMERA_VIEWS = {
+    "wide": CameraView(eye_m=(1.05, 0.075, 0.45), target_m=(0.60, 0.075, -0.17), fov_deg=58.0),
+    "tray": CameraView(eye_m=(1.00, 0.075, 0.50), target_m=(0.60, 0.075, -0.12), fov_deg=40.0),
+}
 NEAR_M, FAR_M = 0.05, 3.0
 
 
@@ -21,13 +37,15 @@ class Camera:
     Args:
         client: the scene's `BulletClient`.
         image_size: width and height of the image, pixels.
+        view: a key of `CAMERA_VIEWS`.
     """
 
-    def __init__(self, client, image_size: int):
+    def __init__(self, client, image_size: int, view: str = "wide"):
         self._p = client
         self.image_size = int(image_size)
-        self._view = client.computeViewMatrix(EYE_M, TARGET_M, UP)
-        self._projection = client.computeProjectionMatrixFOV(FOV_DEG, 1.0, NEAR_M, FAR_M)
+        pose = CAMERA_VIEWS[view]
+        self._view = client.computeViewMatrix(pose.eye_m, pose.target_m, pose.up)
+        self._projection = client.computeProjectionMatrixFOV(pose.fov_deg, 1.0, NEAR_M, FAR_M)
 
     def render(self, size: int | None = None) -> np.ndarray:
         """One image, shape (size, size, 3), dtype uint8, RGB; `size` defaults to `image_size`."""

@@ -52,12 +52,14 @@ class SceneSpec:
         object_set: `"train"`, `"test"` or `"cube"` (see `marl_arm.sim.assets`).
         num_objects: objects placed in the tray each episode.
         image_size: camera image width and height, pixels.
+        camera: the camera's view, a key of `marl_arm.sim.camera.CAMERA_VIEWS`.
         gui: open pybullet's GUI window instead of the headless DIRECT client.
     """
 
     object_set: str = "train"
     num_objects: int = 1
     image_size: int = 64
+    camera: str = "wide"
     gui: bool = False
 
 
@@ -97,7 +99,7 @@ class ArmScene:
         self._p.setTimeStep(TIMESTEP_S)
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
         self.arm = ArmBody(self._p, self.robot)
-        self.camera = Camera(self._p, self.spec.image_size)
+        self.camera = Camera(self._p, self.spec.image_size, self.spec.camera)
         self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects),
                                   CUBE_RGBA if self.spec.object_set == "cube" else None)
         self.floor_z_m = self._measure_floor_z()
