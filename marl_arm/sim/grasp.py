@@ -18,15 +18,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-DESCEND_SUBSTEPS = 24
-CLOSE_SUBSTEPS = 48
-HOLD_SUBSTEPS = 12
+# Each phase as short as the grasp's reliability allows (`benchmarks/grasp_reliability.py`):
+# cutting the descent, the close, the hold and the lift from 24, 48, 12 and 120 substeps to 12,
+# 16, 4 and 60 took a grasp from 148 substeps to 68 at the same rates (Kuka: a cube within 2 cm
+# 99 of 100, a centred training object 98 of 100; Panda 98 and 83); see docs/decisions.md.
+DESCEND_SUBSTEPS = 12
+CLOSE_SUBSTEPS = 16
+HOLD_SUBSTEPS = 4
 LIFT_M = 0.25
-LIFT_SUBSTEPS = 120
+LIFT_SUBSTEPS = 60  # 4 mm a substep
 LIFT_WAYPOINTS = 5
 # How often the lift looks at the objects: a contact query per object costs about a substep's
-# tenth, and at the lift's speed (about 1.3 mm a substep) 8 substeps overshoot the goal by 1 cm.
-CHECK_EVERY_SUBSTEPS = 8
+# tenth; at the lift's speed 4 substeps overshoot the goal by less than 2 cm.
+CHECK_EVERY_SUBSTEPS = 4
 # Below this speed, and this far from every part of the arm, an object lies where it will stay:
 # the open fingers' pads sweep about 3 cm closing, but they close before rising that far.
 AT_REST_SPEED_M_S = 0.02
