@@ -70,7 +70,8 @@ def patched(owner, name: str, replacement):
         setattr(owner, name, original)
 
 
-def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str) -> dict:
+def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str,
+            obs_type: str = "state") -> dict:
     """Train `algo` for `frames` frames with the seams timed; the split in seconds. Imports the
     `marl_arm` first on `sys.path` (this tree's, or a baseline's)."""
     import marl_arm.trainers.trainer as trainer_module
@@ -80,6 +81,8 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, ou
     timers = Timers()
     options = dict(algo=algo, frames=frames, eval_every=frames // 2, eval_episodes=10,
                    torch_threads=torch_threads, out=out)
+    if obs_type == "pixels":  # the small CNN on the 64x64 image
+        options.update(obs_type="pixels", model="cnn")
     if num_envs is not None:
         options["num_envs"] = num_envs
     config = TrainConfig.from_options(**options)
@@ -122,7 +125,8 @@ def markdown(record: dict) -> str:
              f"({record['machine']['usable_cores']} cores), commit `{record['git_commit']}`, "
              f"{record['utc']}, torch threads {record['torch_threads']}. "
              f"{record['note']}".rstrip(), "",
-             "Milliseconds per training frame (state, cube, one collector process of `envs` envs, "
+             f"Milliseconds per training frame ({record.get('obs_type', 'state')}, cube, one "
+             "collector process of `envs` envs, "
              "default update ratio: "
              "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
              "epochs of 128-frame minibatches per 200 frames for PPO):", "",
@@ -142,10 +146,11 @@ def markdown(record: dict) -> str:
 
 
 def _profile_in_a_process(code_root: str, algo: str, frames: int, torch_threads: int,
-                          num_envs: int | None) -> dict:
+                          num_envs: int | None, obs_type: str) -> dict:
     """`profile` in a fresh process importing the `marl_arm` of `code_root`."""
     command = [sys.executable, os.path.abspath(__file__), "--one", algo, "--frames", str(frames),
-               "--torch-threads", str(torch_threads), "--code-root", code_root]
+               "--torch-threads", str(torch_threads), "--code-root", code_root,
+               "--obs-type", obs_type]
     if num_envs is not None:
         command += ["--num-envs", str(num_envs)]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -168,6 +173,8 @@ def main() -> None:
                              "(default: the training default)")
     parser.add_argument("--baseline-tree", default=None,
                         help="a checkout of another commit to profile after each row")
+    parser.add_argument("--obs-type", choices=("state", "pixels"), default="state",
+                        help="state (the MLP) or pixels (the small CNN, 64x64)")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="the runs' torch_threads option (0: torch's default)")
@@ -180,8 +187,8 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as scratch:
             row = profile(args.one, args.frames, args.torch_threads,
                           args.num_envs[0] if args.num_envs else None,
-                          os.path.join(scratch, "run"))
-        print(json.dumps(row))
+                          os.path.join(scratch, "run"), args.obs_type)
+        print(json.dumps({**row, "obs_type": args.obs_type}))
         return
     sys.path.insert(0, ROOT)
     from marl_arm.atomic import write_json_atomic, write_text_atomic
@@ -190,18 +197,22 @@ def main() -> None:
     rows = []
     for algo in args.algos:
         for num_envs in args.num_envs or [None]:
-            row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads, num_envs)
+            row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads, num_envs,
+                                        args.obs_type)
             rows.append({"code": "this", **row})
             print(rows[-1], flush=True)
         if args.baseline_tree:
             tree = os.path.abspath(args.baseline_tree)
-            row = _profile_in_a_process(tree, algo, args.frames, args.torch_threads, None)
+            row = _profile_in_a_process(tree, algo, args.frames, args.torch_threads, None,
+                                        args.obs_type)
             rows.append({"code": _commit_of(tree)[:12], **row})
             print(rows[-1], flush=True)
     record = {"command": "python " + " ".join(sys.argv), "rows": rows, "note": args.note,
               "torch_threads": args.torch_threads, **provenance()}
-    write_json_atomic(os.path.join(args.out, "train_profile.json"), record)
-    write_text_atomic(os.path.join(args.out, "train_profile.md"), markdown(record))
+    name = "train_profile" if args.obs_type == "state" else f"train_profile_{args.obs_type}"
+    record["obs_type"] = args.obs_type
+    write_json_atomic(os.path.join(args.out, f"{name}.json"), record)
+    write_text_atomic(os.path.join(args.out, f"{name}.md"), markdown(record))
     print(markdown(record))
 
 
