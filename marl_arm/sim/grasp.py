@@ -18,15 +18,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Each phase as short as the grasp's reliability allows (`benchmarks/grasp_reliability.py`):
-# cutting the descent, the close, the hold and the lift from 24, 48, 12 and 120 substeps to 12,
-# 16, 4 and 60 took a grasp from 148 substeps to 68 at the same rates (Kuka: a cube within 2 cm
-# 99 of 100, a centred training object 98 of 100; Panda 98 and 83); see docs/decisions.md.
-DESCEND_SUBSTEPS = 12
-CLOSE_SUBSTEPS = 16
-HOLD_SUBSTEPS = 4
+# Each phase as short as the grasp's reliability and its tolerance of an off-centre gripper
+# allow (`benchmarks/grasp_reliability.py`): from 24, 48, 12 and 120 substeps for the descent,
+# the close, the hold and the lift to 16, 32, 8 and 80, a grasp takes 100 substeps instead of
+# 148 at the same rates (Kuka: a cube within 2 cm 99 of 100, a centred training object 99; a
+# cube 3 and 4 cm off 90 and 69, against 90 and 72). Shorter still (68 substeps) kept the 2 cm
+# rate but lifted a cube 3 cm off in 80 of 100: see docs/decisions.md.
+DESCEND_SUBSTEPS = 16
+CLOSE_SUBSTEPS = 32
+HOLD_SUBSTEPS = 8
 LIFT_M = 0.25
-LIFT_SUBSTEPS = 60  # 4 mm a substep
+LIFT_SUBSTEPS = 80  # about 3 mm a substep
 LIFT_WAYPOINTS = 5
 # How often the lift looks at the objects: a contact query per object costs about a substep's
 # tenth; at the lift's speed 4 substeps overshoot the goal by less than 2 cm.
