@@ -38,6 +38,7 @@ class ScaledRewardDQN(QLearning):
 
     def process_batch(self, batch):
         type(self).batches_seen += 1
+        batch = super().process_batch(batch)
         batch.set(("next", "reward"), batch.get(("next", "reward"))
                   * self.config.algorithm.reward_scale)
         return batch

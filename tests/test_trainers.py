@@ -108,11 +108,16 @@ def _cli_options(config: TrainConfig) -> list[str]:
                     if isinstance(v, bool)]
 
 
-@pytest.mark.parametrize("algo", ["dqn", "vdn"])
-def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo):
+@pytest.mark.parametrize("algo,changes", [
+    ("dqn", {}), ("vdn", {}),
+    # the pixel recipe's random shifts (torch's RNG, checkpointed) and n-step transitions
+    ("dqn", dict(obs_type="pixels", model="drq", image_size=32, augment_pad=2, n_steps=3)),
+], ids=["dqn", "vdn", "dqn-pixels-shift-n3"])
+def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo, changes):
     """Killed after a checkpoint and resumed, a run learns exactly what the uninterrupted one
     does: same counters, same losses, same evaluations, same weights."""
-    whole = tiny(tmp_path, algo=algo, frames=400).replace(out=str(tmp_path / "whole"))
+    whole = tiny(tmp_path, algo=algo, frames=400, **changes).replace(
+        out=str(tmp_path / "whole"))
     Trainer(whole).run()
     part = whole.replace(out=str(tmp_path / "part"))
     _train_until_killed(part)

@@ -1,4 +1,5 @@
-"""Feature extractors: an MLP for state vectors, a small CNN and ResNet-18/34/50 for images.
+"""Feature extractors: an MLP for state vectors; a small CNN, DrQ's encoder and ResNet-18/34/50
+for images.
 
 Images arrive as the env gives them, uint8 of shape (..., H, W, 3); encoders scale them to [0, 1]
 and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
@@ -9,9 +10,10 @@ import torch
 import torchvision
 from torch import nn
 
-ENCODERS = ("mlp", "cnn", "resnet18", "resnet34", "resnet50")
+ENCODERS = ("mlp", "cnn", "drq", "resnet18", "resnet34", "resnet50")
 IMAGE_ENCODERS = ENCODERS[1:]
 CNN_MIN_IMAGE_SIZE = 21  # the smallest image the small CNN's 5/5/3 stride-2 convolutions fit
+DRQ_FEATURES = 50  # DrQ's feature_dim
 
 
 class _FlattenBatch(nn.Module):
@@ -56,6 +58,21 @@ def _small_cnn(size: int) -> tuple[nn.Module, int]:
     return nn.Sequential(convs, nn.Linear(flat, 256), nn.ReLU()), 256
 
 
+def _drq(size: int) -> tuple[nn.Module, int]:
+    """DrQ's encoder (Kostrikov et al., 2020): four 3x3 convolutions of 32 channels, the first
+    of stride 2, each with a ReLU, then its trunk: a linear map to 50 features, layer norm and
+    tanh. A 64x64 image leaves the convolutions at 25x25 (20,000 values); the smallest image
+    they fit is 15x15 (7, 5, 3, 1), below the env's smallest."""
+    layers = [nn.Conv2d(3, 32, 3, stride=2), nn.ReLU()]
+    for _ in range(3):
+        layers += [nn.Conv2d(32, 32, 3, stride=1), nn.ReLU()]
+    convs = nn.Sequential(*layers, nn.Flatten())
+    with torch.no_grad():
+        flat = convs(torch.zeros(1, 3, size, size)).shape[-1]
+    trunk = nn.Sequential(nn.Linear(flat, DRQ_FEATURES), nn.LayerNorm(DRQ_FEATURES), nn.Tanh())
+    return nn.Sequential(convs, trunk), DRQ_FEATURES
+
+
 def _resnet(name: str) -> tuple[nn.Module, int]:
     """torchvision's ResNet, untrained, its 7x7 stride-2 stem replaced by a 3x3 stride-1 one.
 
@@ -93,7 +110,12 @@ def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
                          f"{'one of ' + str(IMAGE_ENCODERS) if is_image else 'mlp'}")
     if name == "mlp":
         return _FlattenBatch(_mlp(obs_shape[0], hidden, input_stats), 1, hidden, image=False)
-    body, features = _small_cnn(obs_shape[0]) if name == "cnn" else _resnet(name)
+    if name == "cnn":
+        body, features = _small_cnn(obs_shape[0])
+    elif name == "drq":
+        body, features = _drq(obs_shape[0])
+    else:
+        body, features = _resnet(name)
     return _FlattenBatch(body, 3, features, image=True)
 
 

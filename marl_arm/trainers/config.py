@@ -40,7 +40,8 @@ class TrainConfig:
     env: ArmGraspConfig = option(TRAINING_ENV, "the task (ArmGraspConfig)")
     algorithm: AlgorithmConfig | None = option(None, "the algorithm's own options (None: its "
                                                      "defaults)")
-    model: str = option("mlp", "mlp (state), cnn, resnet18, resnet34 or resnet50 (pixels)")
+    model: str = option("mlp", "mlp (state), cnn, drq, resnet18, resnet34 or resnet50 "
+                               "(pixels)")
     frames: int = option(60_000, "environment steps to train for")
     frames_per_batch: int = option(200, "steps collected between updates")
     seed: int = option(0, "seed of training (episodes, networks, sampling)")
@@ -81,6 +82,10 @@ class TrainConfig:
         if (self.env.obs_type == "pixels") != (self.model in IMAGE_ENCODERS):
             raise ValueError(f"model {self.model!r} does not fit obs_type {self.env.obs_type!r}: "
                              f"use mlp for state, one of {IMAGE_ENCODERS} for pixels")
+        # getattr: an algorithm written from scratch need not have the option.
+        if getattr(self.algorithm, "augment_pad", 0) and self.env.obs_type != "pixels":
+            raise ValueError(f"augment_pad shifts images: it needs obs_type 'pixels', not "
+                             f"{self.env.obs_type!r} (use augment_pad 0)")
         if self.model == "cnn" and self.env.image_size < CNN_MIN_IMAGE_SIZE:
             raise ValueError(f"image_size must be at least {CNN_MIN_IMAGE_SIZE} for the cnn "
                              f"(three strided convolutions), got {self.env.image_size}")

@@ -19,9 +19,10 @@ from torchrl.objectives.utils import distance_loss
 
 
 class DoubleQMixerLoss(QMixerLoss):
-    """`QMixerLoss` whose TD target is `r + gamma * (1 - terminated) * Q_tot'(s', a*)`, with
-    `a*` each agent's greedy action under the online network and `Q_tot'` the target networks
-    (local values and mixer) evaluated at `a*`."""
+    """`QMixerLoss` whose TD target is `r + gamma**k * (1 - terminated) * Q_tot'(s', a*)`, with
+    `a*` each agent's greedy action under the online network, `Q_tot'` the target networks
+    (local values and mixer) evaluated at `a*`, and `k` the transition's `steps_to_next_obs`
+    (1 where it has none)."""
 
     def _local_values(self, tensordict: TensorDictBase, params) -> TensorDictBase:
         """`tensordict` (a shallow copy) with every agent's Q-values under `params`."""
@@ -49,7 +50,12 @@ class DoubleQMixerLoss(QMixerLoss):
             next_value = self._mixed(target, greedy, self.target_mixer_network_params)
             reward = following.get(keys.reward).reshape(next_value.shape)
             terminated = following.get(keys.terminated).reshape(next_value.shape)
-            return reward + self.value_estimator.gamma * (~terminated).to(reward) * next_value
+            gamma = self.value_estimator.gamma
+            # An n-step transition (`trainers/n_step.py`) bootstraps k steps ahead: gamma**k.
+            steps = tensordict.get(self.value_estimator.tensor_keys.steps_to_next_obs, None)
+            if steps is not None:
+                gamma = gamma ** steps.reshape(next_value.shape)
+            return reward + gamma * (~terminated).to(reward) * next_value
 
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         predicted = self._local_values(tensordict, self.local_value_network_params)

@@ -101,3 +101,9 @@ def check_unit_interval(name: str, value, allow_zero: bool = False) -> None:
     if not (0.0 <= value <= 1.0) or (value == 0.0 and not allow_zero):
         interval = "[0, 1]" if allow_zero else "(0, 1]"
         raise ValueError(f"{name} must be in {interval}, got {value}")
+
+
+def check_non_negative_int(name: str, value) -> None:
+    """Refuse anything but an int >= 0, naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{name} must be an integer >= 0, got {value!r}")

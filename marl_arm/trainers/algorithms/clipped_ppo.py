@@ -21,10 +21,12 @@ from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
+    check_non_negative_int,
     check_positive_int,
     check_unit_interval,
     option,
 )
+from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
 from marl_arm.trainers.normalization import observation_statistics
 
@@ -39,9 +41,11 @@ class PPOConfig(AlgorithmConfig):
     clip_epsilon: float = option(0.2, "clipping of the probability ratio")
     entropy_coef: float = option(0.01, "entropy bonus")
     gae_lambda: float = option(0.95, "GAE lambda")
+    augment_pad: int = option(0, AUGMENT_PAD_HELP)
 
     def __post_init__(self):
         check_positive_int("ppo_epochs", self.ppo_epochs)
+        check_non_negative_int("augment_pad", self.augment_pad)
         check_unit_interval("clip_epsilon", self.clip_epsilon)
         check_unit_interval("entropy_coef", self.entropy_coef, allow_zero=True)
         check_unit_interval("gae_lambda", self.gae_lambda)
@@ -169,7 +173,11 @@ class ClippedPPO(Algorithm):
         return losses
 
     def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer) -> float:
-        """One step of the clipped objective, the critic and the entropy bonus."""
+        """One step of the clipped objective, the critic and the entropy bonus, on shifted
+        images with `augment_pad` (the advantages stay those of the unshifted batch)."""
+        minibatch = shift_observations(minibatch, self.keys.observation,
+                                       self.config.algorithm.augment_pad,
+                                       shared_image=self.face == "joint")
         losses = self.loss(minibatch)
         loss = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
         optimizer.zero_grad()

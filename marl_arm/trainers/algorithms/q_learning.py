@@ -28,11 +28,14 @@ from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
+    check_non_negative_int,
     check_positive_int,
     check_unit_interval,
     option,
 )
+from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
+from marl_arm.trainers.n_step import n_step_transitions, steps_key_beside
 from marl_arm.trainers.normalization import observation_statistics
 
 GRADIENT_CLIP_NORM = 10.0
@@ -57,10 +60,14 @@ class QLearningConfig(AlgorithmConfig):
     eps_start: float = option(1.0, "initial epsilon of epsilon-greedy")
     eps_end: float = option(0.05, "final epsilon")
     eps_fraction: float = option(0.3, "share of frames over which epsilon anneals")
+    n_steps: int = option(1, "rewards summed into each TD target (n-step returns, "
+                             "bootstrapped with gamma**n)")
+    augment_pad: int = option(0, AUGMENT_PAD_HELP)
 
     def __post_init__(self):
-        for name in ("buffer_size", "updates_per_batch"):
+        for name in ("buffer_size", "updates_per_batch", "n_steps"):
             check_positive_int(name, getattr(self, name))
+        check_non_negative_int("augment_pad", self.augment_pad)
         if isinstance(self.target_update_period, bool) or self.target_update_period < 0:
             raise ValueError(f"target_update_period must be >= 0, got "
                              f"{self.target_update_period}")
@@ -112,6 +119,10 @@ class QLearning(Algorithm):
         self.collector_policy = TensorDictSequential(self.policy, self.exploration)
         self.loss = self.make_loss(env)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
+        # n-step transitions carry their length beside the reward; TD(0) then discounts the
+        # bootstrap by gamma**length (a loss without the key, as with n_steps=1, uses gamma).
+        self.loss.value_estimator.set_keys(
+            steps_to_next_obs=steps_key_beside(self.loss.tensor_keys.reward))
         if options.target_update_period:
             # TorchRL's HardUpdate copies when its counter, counting from 0, reaches the
             # interval: an interval of N - 1 copies after every N updates.
@@ -182,6 +193,13 @@ class QLearning(Algorithm):
                              + ("" if options.memmap else " or use --memmap"))
 
     # -- learning ---------------------------------------------------------------------------
+    def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
+        """n-step transitions of the batch (`n_steps`; see `trainers/n_step.py`), before it is
+        flattened, stored and sampled: a window must not run from one worker's frames into
+        another's."""
+        return n_step_transitions(batch, self.config.algorithm.n_steps, self.config.gamma,
+                                  self.keys.reward)
+
     def learn(self, data: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
         """`updates_per_batch` steps on minibatches from the buffer (once it holds one) or,
         without replay, drawn from `data` itself."""
@@ -203,6 +221,9 @@ class QLearning(Algorithm):
 
     def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer) -> float:
         """One gradient step on `minibatch` and a target-network step; returns the loss."""
+        minibatch = shift_observations(minibatch, self.keys.observation,
+                                       self.config.algorithm.augment_pad,
+                                       shared_image=self.face == "joint")
         loss = self.loss(minibatch)["loss"]
         optimizer.zero_grad()
         loss.backward()

@@ -35,6 +35,8 @@ class VDN(QLearning):
         return loss
 
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
-        """Give the mixing loss the team reward at the root, as `QMixerLoss` expects."""
+        """n-step transitions (`QLearning`'s), then the team reward at the root, as
+        `QMixerLoss` expects."""
+        batch = super().process_batch(batch)
         batch.set(("next", "reward"), batch.get(("next",) + self.keys.reward).mean(-2))
         return batch

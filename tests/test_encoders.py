@@ -1,0 +1,52 @@
+"""The `drq` image encoder: DrQ's layers, shapes and the options that choose it."""
+from __future__ import annotations
+
+import pytest
+import torch
+from torch import nn
+
+from marl_arm.cli import main as cli_main
+from marl_arm.models import JointNetwork, SingleNetwork, make_encoder, parameter_count
+from marl_arm.models.encoders import DRQ_FEATURES, ENCODERS, IMAGE_ENCODERS
+from marl_arm.trainers import TrainConfig
+
+
+def test_drq_is_four_3x3_convolutions_then_a_normalised_tanh_trunk():
+    encoder = make_encoder("drq", (64, 64, 3))
+    convs = [m for m in encoder.modules() if isinstance(m, nn.Conv2d)]
+    assert [(c.in_channels, c.out_channels, c.kernel_size, c.stride) for c in convs] == \
+        [(3, 32, (3, 3), (2, 2))] + [(32, 32, (3, 3), (1, 1))] * 3
+    linear = [m for m in encoder.modules() if isinstance(m, nn.Linear)]
+    assert [(m.in_features, m.out_features) for m in linear] == [(32 * 25 * 25, DRQ_FEATURES)]
+    assert any(isinstance(m, nn.LayerNorm) for m in encoder.modules())
+    assert encoder.features == DRQ_FEATURES == 50
+    # 4 convolutions (3*32*9 + 3 * 32*32*9 weights, 4 * 32 biases), the linear, the norm
+    assert parameter_count(encoder) == (864 + 3 * 9216 + 128) + (20000 * 50 + 50) + 100
+
+
+@pytest.mark.parametrize("leading", [(1,), (128,), (4, 3), ()])
+def test_drq_encodes_uint8_images_with_any_leading_dimensions(leading):
+    encoder = make_encoder("drq", (64, 64, 3))
+    images = torch.randint(0, 256, (*leading, 64, 64, 3), dtype=torch.uint8)
+    features = encoder(images)
+    assert features.shape == (*leading, DRQ_FEATURES)
+    assert features.abs().max() <= 1.0  # tanh
+
+
+@pytest.mark.parametrize("size", [15, 32, 84])
+def test_drq_fits_every_image_size_from_its_smallest(size):
+    network = SingleNetwork("drq", (size, size, 3), 27)
+    assert network(torch.zeros(2, size, size, 3, dtype=torch.uint8)).shape == (2, 27)
+    joint = JointNetwork("drq", (size, size, 3), 3, 3, shared_image=True)
+    assert joint(torch.zeros(2, 3, size, size, 3, dtype=torch.uint8)).shape == (2, 3, 3)
+
+
+def test_the_model_option_offers_drq(capsys):
+    assert "drq" in ENCODERS and "drq" in IMAGE_ENCODERS
+    config = TrainConfig.from_options(obs_type="pixels", model="drq")
+    assert config.model == "drq"
+    with pytest.raises(SystemExit):
+        cli_main(["train", "--help"])
+    assert "drq" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="does not fit"):
+        TrainConfig.from_options(model="drq")  # state
