@@ -24,8 +24,12 @@ from marl_arm.trainers.checkpoint import (
     FORMAT,
     PREVIOUS_NAME,
     CheckpointError,
+    buffer_state,
+    from_plain,
+    load_buffer_state,
     load_checkpoint,
     save_checkpoint,
+    to_plain,
 )
 from marl_arm.trainers.metrics import read_metrics
 from marl_arm.trainers.trainer import TrainingDiverged
@@ -167,6 +171,30 @@ def test_a_checkpoint_holds_the_filled_rows_of_the_buffer_only(tmp_path, changes
     assert storage["_len"] == 200
     observations = storage["_storage"]["observation"]
     assert observations.shape[0] == 200
+
+
+def test_buffer_state_writes_the_filled_rows_and_loads_them_back(tmp_path):
+    """Saved, 100 rows of a 10,000-row storage take about 100 rows' bytes (a slice saved as
+    it is would carry its whole storage), and load back where they were."""
+    from tensordict import TensorDict
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    def buffer():
+        return TensorDictReplayBuffer(storage=LazyTensorStorage(10_000), batch_size=8)
+
+    full = buffer()
+    full.extend(TensorDict({"pixels": torch.randint(0, 255, (100, 16, 16, 3), dtype=torch.uint8),
+                            "reward": torch.randn(100, 1)}, [100]))
+    path = tmp_path / "buffer.pt"
+    torch.save(to_plain(buffer_state(full)), path)
+    row_bytes = 16 * 16 * 3 + 4 + 8  # pixels, reward, index
+    assert os.path.getsize(path) < 2 * 100 * row_bytes + 20_000
+    restored = buffer()
+    load_buffer_state(restored, from_plain(torch.load(path, weights_only=True)))
+    assert len(restored) == 100
+    assert torch.equal(restored[:100]["pixels"], full[:100]["pixels"])
+    restored.extend(full[:5])  # and it goes on filling after them
+    assert len(restored) == 105
 
 
 def test_a_prefetching_buffer_checkpoints_and_resumes(tmp_path):

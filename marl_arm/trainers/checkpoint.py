@@ -141,7 +141,9 @@ def buffer_state(buffer) -> dict:
     state = buffer.state_dict()
     storage = state["_storage"]
     if isinstance(storage.get("_storage"), (dict, torch.Tensor)):
-        storage["_storage"] = _map_rows(storage["_storage"], lambda t: t[:storage["_len"]])
+        # a copy, not a view: torch.save writes a view's whole underlying storage
+        storage["_storage"] = _map_rows(storage["_storage"],
+                                        lambda t: t[:storage["_len"]].clone())
     return state
 
 
