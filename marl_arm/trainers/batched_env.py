@@ -31,8 +31,7 @@ from torchrl.envs import EnvBase
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.config import ArmGraspConfig
 from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
-
-GROUP = "joint"
+from marl_arm.trainers.faces import GROUP
 
 
 def _observation_spec(space, batch: tuple) -> Unbounded | UnboundedDiscrete:
@@ -77,7 +76,6 @@ class ArmGraspBatchEnv(EnvBase):
             agents = env.possible_agents
             m = len(agents)
             self.agents = agents
-            self._observation_key = (GROUP, "observation")
             observation = _observation_spec(env.observation_space(agents[0]), (k, m))
             self.observation_spec = Composite(
                 {GROUP: Composite(observation=observation, shape=(k, m)),
@@ -129,12 +127,10 @@ class ArmGraspBatchEnv(EnvBase):
         k = len(self.envs)
         mask = (tensordict.get("_reset").reshape(k).tolist()
                 if tensordict is not None and "_reset" in tensordict.keys() else [True] * k)
-        observations = []
         for i, env in enumerate(self.envs):
             if mask[i]:
                 self._last[i] = self._reset_one(env)
-            observations.append(self._last[i])
-        return self._output(observations, None, np.zeros(k, bool), np.zeros(k, bool))
+        return self._output(self._last, None, np.zeros(k, bool), np.zeros(k, bool))
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         actions = tensordict.get(GROUP) if self.face == GROUP else tensordict
@@ -142,13 +138,10 @@ class ArmGraspBatchEnv(EnvBase):
         k = len(self.envs)
         rewards = np.empty(k, np.float32)
         terminated, truncated = np.empty(k, bool), np.empty(k, bool)
-        observations = []
         for i, env in enumerate(self.envs):
-            observation, rewards[i], terminated[i], truncated[i] = self._step_one(env,
-                                                                                  action[i])
-            self._last[i] = observation
-            observations.append(observation)
-        return self._output(observations, rewards, terminated, truncated)
+            self._last[i], rewards[i], terminated[i], truncated[i] = self._step_one(env,
+                                                                                    action[i])
+        return self._output(self._last, rewards, terminated, truncated)
 
     def _reset_one(self, env):
         if self.face == GROUP:

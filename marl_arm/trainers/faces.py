@@ -7,7 +7,9 @@
 | `"joint"` | `PettingZooWrapper(env=...)`, group `"joint"` | `[m, ...]` and `state()` | one each |
 
 Keys are read from the specs by `EnvKeys`, never typed twice. `LearnedPolicy` runs a trained
-TorchRL policy on the `ArmGraspEnv` its face wraps, for seeded evaluation.
+TorchRL policy on the `ArmGraspEnv` its face wraps, for seeded evaluation. The trainer collects
+through `batched_env.ArmGraspBatchEnv`, several envs as one, with these wrappers' keys and specs
+(tested equal to them).
 """
 from __future__ import annotations
 
