@@ -18,6 +18,7 @@ ENV_VARIANTS = [
     ("state", True, 2),
     ("pixels", True, 5),
     ("state", False, 7),
+    ("pixels_proprio", False, 3),
 ]
 
 

@@ -73,7 +73,7 @@ def test_human_mode_without_display_is_a_clear_error(monkeypatch):
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
 @pytest.mark.parametrize("env_id", sorted(GYMNASIUM_IDS))
-@pytest.mark.parametrize("obs_type", ["state", "pixels"])
+@pytest.mark.parametrize("obs_type", ["state", "pixels", "pixels_proprio"])
 def test_gymnasium_check_env(env_id, obs_type, robot):
     env = gymnasium.make(env_id, robot=robot, obs_type=obs_type, object_set="cube",
                          image_size=32)

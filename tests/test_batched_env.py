@@ -19,6 +19,8 @@ CASES = {
     "vector-continuous": ("vector", {"continuous": True}),
     "single-pixels": ("single", {"obs_type": "pixels", "image_size": 24}),
     "joint-pixels": ("joint", {"obs_type": "pixels", "image_size": 24}),
+    "single-pixels-proprio": ("single", {"obs_type": "pixels_proprio", "image_size": 24}),
+    "joint-pixels-proprio": ("joint", {"obs_type": "pixels_proprio", "image_size": 24}),
 }
 
 

@@ -50,3 +50,34 @@ def test_the_model_option_offers_drq(capsys):
     assert "drq" in capsys.readouterr().out
     with pytest.raises(ValueError, match="does not fit"):
         TrainConfig.from_options(model="drq")  # state
+
+
+PROPRIO_STATS = (torch.full((12,), 0.5), torch.full((12,), 2.0))
+
+
+@pytest.mark.parametrize("share_params", [True, False])
+def test_a_network_reads_the_proprioception_beside_the_image(share_params):
+    """With proprioception statistics the head reads the standardised proprioception too: the
+    outputs move with it, each agent's with its own, and keep their shapes."""
+    torch.manual_seed(0)
+    images = torch.randint(0, 256, (5, 3, 32, 32, 3), dtype=torch.uint8)
+    proprio = torch.randn(5, 3, 12)
+    single = SingleNetwork("cnn", (32, 32, 3), 27, proprio_stats=PROPRIO_STATS)
+    out = single(images[:, 0], proprio[:, 0])
+    assert out.shape == (5, 27)
+    assert not torch.allclose(out, single(images[:, 0], proprio[:, 0] + 1.0))
+    joint = JointNetwork("cnn", (32, 32, 3), 3, 3, share_params=share_params, shared_image=True,
+                         proprio_stats=PROPRIO_STATS)
+    out = joint(images, proprio)
+    assert out.shape == (5, 3, 3)
+    moved = proprio.clone()
+    moved[:, 1] += 1.0
+    changed = ~torch.isclose(joint(images, moved), out).all(-1)
+    assert changed[:, 1].all() and not changed[:, [0, 2]].any()
+
+
+def test_proprio_standardisation_is_part_of_the_network():
+    network = SingleNetwork("cnn", (32, 32, 3), 4, proprio_stats=PROPRIO_STATS)
+    state = network.state_dict()
+    assert torch.equal(state["head.standardize.mean"], PROPRIO_STATS[0])
+    assert torch.equal(state["head.standardize.std"], PROPRIO_STATS[1])

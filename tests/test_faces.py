@@ -7,7 +7,14 @@ import gymnasium
 import numpy as np
 import pytest
 
+from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.joint_map import decode_single, encode_single
+from marl_arm.envs.observations import (
+    PROPRIO_FIELDS,
+    PROPRIO_SIZE,
+    proprio_indices,
+    state_fields,
+)
 from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
 
 
@@ -55,6 +62,36 @@ def test_single_action_and_its_decoded_joint_actions_agree(obs_type, robot):
         assert term_s == term_v == term_p["joint_1"] and trunc_s == trunc_v == trunc_p["joint_1"]
         if term_s or trunc_s:
             break
+
+
+def test_pixels_proprio_is_the_image_beside_the_state_without_the_object():
+    """Under the same seed and actions, `pixels_proprio` gives every agent the `pixels` image and
+    the `PROPRIO_FIELDS` of `state()`: nothing of where the object lies."""
+    kwargs = dict(object_set="cube", image_size=32)
+    both = ArmGraspEnv(obs_type="pixels_proprio", **kwargs)
+    image_only = ArmGraspEnv(obs_type="pixels", **kwargs)
+    indices = proprio_indices(1)
+    names = [name for name, size in state_fields(1) for _ in range(size)]
+    assert [names[i] for i in indices] == [name for name in names if name in PROPRIO_FIELDS]
+    assert len(indices) == PROPRIO_SIZE and "object_offsets" not in {names[i] for i in indices}
+    observations, _ = both.reset(seed=4)
+    expected, _ = image_only.reset(seed=4)
+    single = ArmGraspSingleAgentEnv("vector", obs_type="pixels_proprio", **kwargs)
+    single_observation, _ = single.reset(seed=4)
+    assert single.observation_space == both.observation_space("joint_0")
+    for step in range(6):
+        for agent in both.possible_agents:
+            assert both.observation_space(agent).contains(observations[agent])
+            np.testing.assert_array_equal(observations[agent]["pixels"], expected[agent])
+            np.testing.assert_array_equal(observations[agent]["proprio"],
+                                          both.state()[indices])
+        np.testing.assert_array_equal(single_observation["pixels"], expected["joint_0"])
+        np.testing.assert_array_equal(single_observation["proprio"],
+                                      observations["joint_0"]["proprio"])
+        actions = {a: (step + k) % 3 for k, a in enumerate(both.possible_agents)}
+        observations = both.step(actions)[0]
+        expected = image_only.step(actions)[0]
+        single_observation = single.step(np.array(list(actions.values())))[0]
 
 
 def test_every_agent_gets_the_same_image_and_team_reward():

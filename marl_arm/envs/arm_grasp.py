@@ -5,7 +5,7 @@
 | Robot | `robot="kuka"` (Kuka iiwa with gripper, default) or `"panda"` (Franka Panda), see `marl_arm.robots` |
 | Agents | `joint_0 ... joint_{m-1}` (m = `num_joints`, 2..7), the robot's joints J0, J1, J3, J6, J2, J4, J5 in that order |
 | Action space (each agent) | `Discrete(actions_per_joint)`: position-target increments evenly spaced in `[-delta, +delta]` rad; or `Box(-1, 1, (1,), float32)` times `delta` when `continuous=True` |
-| Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)`, the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`, see `marl_arm.envs.observations` |
+| Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)`, the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`; pixels_proprio: `Dict(pixels=<the image>, proprio=Box(-inf, inf, (12,), float32))`, see `marl_arm.envs.observations` |
 | State space | `Box(-inf, inf, (state_size,), float32)`: `state()`, the global state |
 | Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object (horizontal distance, and a quarter of the vertical, measured before the grasp) when `reward_mode="shaped"` |
 | Termination | after the automatic grasp (fingertips within 5 cm of the tray floor); truncation at `max_cycles` |
@@ -35,7 +35,13 @@ from marl_arm.envs.joint_map import (
     controlled_joints,
     wrist_is_coupled,
 )
-from marl_arm.envs.observations import agent_observations, global_state, state_size
+from marl_arm.envs.observations import (
+    PROPRIO_SIZE,
+    agent_observations,
+    global_state,
+    proprio_indices,
+    state_size,
+)
 from marl_arm.robots import ROBOTS
 from marl_arm.sim.grasp import attempt_grasp
 from marl_arm.sim.scene import TRAY_CENTRE_XY_M, ArmScene, SceneSpec
@@ -60,6 +66,7 @@ class ArmGraspEnv(ParallelEnv):
         self._joints = list(controlled_joints(self.robot, self.config.num_joints))
         self._couple_wrist = wrist_is_coupled(self.robot, self.config.num_joints)
         self._increments = choice_increments(self.config.actions_per_joint, self.config.delta)
+        self._proprio_indices = proprio_indices(self.config.num_objects)
         self._action_spaces = {a: self._make_action_space() for a in self.possible_agents}
         self._observation_spaces = {a: self._make_observation_space()
                                     for a in self.possible_agents}
@@ -83,9 +90,13 @@ class ArmGraspEnv(ParallelEnv):
         return spaces.Discrete(self.config.actions_per_joint)
 
     def _make_observation_space(self) -> spaces.Space:
+        size = self.config.image_size
+        image = spaces.Box(0, 255, (size, size, 3), np.uint8)
         if self.config.obs_type == "pixels":
-            size = self.config.image_size
-            return spaces.Box(0, 255, (size, size, 3), np.uint8)
+            return image
+        if self.config.obs_type == "pixels_proprio":
+            return spaces.Dict({"pixels": image, "proprio": spaces.Box(
+                -np.inf, np.inf, (PROPRIO_SIZE,), np.float32)})
         length = state_size(self.config.num_objects) + self.config.num_joints
         return spaces.Box(-np.inf, np.inf, (length,), np.float32)
 
@@ -185,10 +196,15 @@ class ArmGraspEnv(ParallelEnv):
     def state(self) -> np.ndarray:
         return global_state(self.scene, self._origin_m, self._cycle / self.config.max_cycles)
 
-    def _observations(self) -> dict[str, np.ndarray]:
+    def _observations(self) -> dict:
         if self.config.obs_type == "pixels":
             image = self.scene.render()
             return {a: image.copy() for a in self.possible_agents}
+        if self.config.obs_type == "pixels_proprio":
+            image = self.scene.render()
+            proprio = self.state()[self._proprio_indices]
+            return {a: {"pixels": image.copy(), "proprio": proprio.copy()}
+                    for a in self.possible_agents}
         return agent_observations(self.state(), self.possible_agents)
 
     def render(self):

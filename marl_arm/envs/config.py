@@ -12,7 +12,7 @@ from marl_arm.robots import ROBOTS
 from marl_arm.sim.assets import OBJECT_SETS
 from marl_arm.sim.camera import CAMERA_VIEWS
 
-OBS_TYPES = ("pixels", "state")
+OBS_TYPES = ("pixels", "state", "pixels_proprio")
 REWARD_MODES = ("sparse", "shaped")
 RENDER_MODES = (None, "rgb_array", "human")
 MAX_JOINTS = 7
@@ -30,7 +30,9 @@ class ArmGraspConfig:
         actions_per_joint: odd number of discrete joint-position increments per agent.
         delta: largest increment of a joint's position target per step, radians.
         continuous: give each agent `Box(-1, 1, (1,))` (scaled by `delta`) instead of discrete.
-        obs_type: `"pixels"` (HxWx3 uint8 camera image) or `"state"` (float32 vector).
+        obs_type: `"pixels"` (HxWx3 uint8 camera image), `"state"` (float32 vector) or
+            `"pixels_proprio"` (a dict of the image and the arm's proprioception, see
+            `marl_arm.envs.observations`).
         image_size: camera image width and height, pixels (16..512).
         camera: the camera's view: `"wide"` (the whole tray and its walls) or `"tray"` (narrowed
             onto where objects lie, an object about twice as many pixels across).
@@ -93,6 +95,11 @@ class ArmGraspConfig:
         _check_float("time_penalty", self.time_penalty, 0.0, 1.0)
         _check_float("shaping_scale", self.shaping_scale, 0.0, 100.0)
         _check_float("shaping_gamma", self.shaping_gamma, 0.0, 1.0)
+
+    @property
+    def sees_image(self) -> bool:
+        """Whether the observation holds the camera image (`"pixels"` or `"pixels_proprio"`)."""
+        return self.obs_type != "state"
 
     def replace(self, **changes) -> "ArmGraspConfig":
         """A copy with `changes` applied (validated again)."""

@@ -12,6 +12,11 @@
 
 An agent's `obs_type="state"` observation is that vector followed by the agent's one-hot id
 (size num_joints).
+
+With `obs_type="pixels_proprio"` each observation is a dict: `"pixels"`, the camera image, and
+`"proprio"`, what the arm knows about itself (`PROPRIO_FIELDS`: `state()` without the object
+offsets, float32, size `PROPRIO_SIZE`), as the vision-grasping policies of QT-Opt see joint
+readings beside the image and never the object's pose.
 """
 from __future__ import annotations
 
@@ -36,6 +41,20 @@ def global_state(scene, origin_m: np.ndarray, progress: float) -> np.ndarray:
     height = scene.arm.fingertip_bottom_z() - scene.floor_z_m
     return np.concatenate([scene.arm.joint_angles(), grasp_point - origin_m, [height],
                            offsets.ravel(), [progress]]).astype(np.float32)
+
+
+PROPRIO_FIELDS = ("joint_angles", "grasp_point", "fingertip_height", "progress")
+PROPRIO_SIZE = 12
+
+
+def proprio_indices(num_objects: int) -> list[int]:
+    """Where the `PROPRIO_FIELDS` lie in `state()`, in order (length `PROPRIO_SIZE`)."""
+    indices, start = [], 0
+    for name, size in state_fields(num_objects):
+        if name in PROPRIO_FIELDS:
+            indices += range(start, start + size)
+        start += size
+    return indices
 
 
 def agent_observations(state: np.ndarray, agents: list[str]) -> dict[str, np.ndarray]:

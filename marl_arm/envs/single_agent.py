@@ -6,7 +6,8 @@
 | `"vector"` | `MultiDiscrete([n] * m)` | the paper's vectorized space, one choice per joint |
 | `"vector"`, `continuous=True` | `Box(-1, 1, (m,), float32)` | one increment per joint, times `delta` |
 
-The observation is the shared camera image (pixels) or the global `state()` vector (state); the
+The observation is the shared camera image (pixels), the image and proprioception dict
+(pixels_proprio) or the global `state()` vector (state); the
 reward is the team reward; `info` is the agents' shared info. Nothing is simulated here: every
 step is one step of the wrapped `ArmGraspEnv`.
 """  # noqa: E501 (the table's rows)
@@ -55,7 +56,7 @@ class ArmGraspSingleAgentEnv(gymnasium.Env):
             self.action_space = spaces.Discrete(n ** m)
         else:
             self.action_space = spaces.MultiDiscrete([n] * m)
-        if config.obs_type == "pixels":
+        if config.sees_image:
             self.observation_space = self.parallel_env.observation_space(self._agents[0])
         else:
             self.observation_space = self.parallel_env.state_space
@@ -104,7 +105,7 @@ class ArmGraspSingleAgentEnv(gymnasium.Env):
         return [int(c) for c in choices]
 
     def _observation(self, observations: dict):
-        if self.config.obs_type == "pixels":
+        if self.config.sees_image:
             return observations[self._agents[0]]
         return self.parallel_env.state()
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from gymnasium import spaces
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import (
     Bounded,
@@ -31,14 +32,24 @@ from torchrl.envs import EnvBase
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.config import ArmGraspConfig
 from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
-from marl_arm.trainers.faces import GROUP
+from marl_arm.trainers.faces import GROUP, stack_observations
 
 
-def _observation_spec(space, batch: tuple) -> Unbounded | UnboundedDiscrete:
+def _observation_spec(space, batch: tuple) -> Unbounded | UnboundedDiscrete | Composite:
+    """The spec of observations of `space` (a `Dict` gives a `Composite` of its entries)."""
+    if isinstance(space, spaces.Dict):
+        return Composite({key: _observation_spec(entry, batch) for key, entry in space.items()},
+                         shape=torch.Size(batch))
     shape = torch.Size((*batch, *space.shape))
     if space.dtype == np.uint8:
         return UnboundedDiscrete(shape=shape, dtype=torch.uint8)
     return Unbounded(shape=shape, dtype=torch.float32)
+
+
+def _as_tensors(stacked) -> torch.Tensor | dict:
+    if isinstance(stacked, dict):
+        return {key: torch.from_numpy(value) for key, value in stacked.items()}
+    return torch.from_numpy(stacked)
 
 
 def _done_spec(shape: tuple) -> Composite:
@@ -90,11 +101,14 @@ class ArmGraspBatchEnv(EnvBase):
             done[GROUP] = _done_spec((k, m))
             self.done_spec = done
         else:
-            self._observation_key = ("pixels" if env.config.obs_type == "pixels"
-                                     else "observation")
-            self.observation_spec = Composite(
-                {self._observation_key: _observation_spec(env.observation_space, (k,))},
-                shape=(k,))
+            # GymWrapper's keys: a Dict space's own entries at the root, "pixels" for an image,
+            # "observation" for a vector
+            observation = _observation_spec(env.observation_space, (k,))
+            if not isinstance(observation, Composite):
+                key = "pixels" if env.config.sees_image else "observation"
+                observation = Composite({key: observation}, shape=(k,))
+            self._observation_keys = list(observation.keys())
+            self.observation_spec = observation
             self.action_spec = Composite(action=self._action_leaf(env.action_space, (k,)),
                                          shape=(k,))
             self.reward_spec = Composite(reward=Unbounded(shape=(k, 1)), shape=(k,))
@@ -146,7 +160,7 @@ class ArmGraspBatchEnv(EnvBase):
     def _reset_one(self, env):
         if self.face == GROUP:
             observations, _ = env.reset()
-            return np.stack([observations[a] for a in self.agents]), env.state()
+            return stack_observations([observations[a] for a in self.agents]), env.state()
         observation, _ = env.reset()
         return observation
 
@@ -155,7 +169,7 @@ class ArmGraspBatchEnv(EnvBase):
             per_agent = {a: action[j] for j, a in enumerate(self.agents)}
             observations, rewards, terminations, truncations, _ = env.step(per_agent)
             first = self.agents[0]
-            return ((np.stack([observations[a] for a in self.agents]), env.state()),
+            return ((stack_observations([observations[a] for a in self.agents]), env.state()),
                     rewards[first], terminations[first], truncations[first])
         observation, reward, terminated, truncated, _ = env.step(
             action if action.ndim else int(action))
@@ -168,7 +182,7 @@ class ArmGraspBatchEnv(EnvBase):
                  "truncated": torch.from_numpy(truncated).reshape(k, 1)}
         if self.face == GROUP:
             m = len(self.agents)
-            group = {"observation": torch.from_numpy(np.stack([o for o, _ in observations])),
+            group = {"observation": _as_tensors(stack_observations([o for o, _ in observations])),
                      **{name: flag.unsqueeze(1).expand(k, m, 1).clone()
                         for name, flag in flags.items()}}
             if rewards is not None:
@@ -177,7 +191,10 @@ class ArmGraspBatchEnv(EnvBase):
             out = {GROUP: TensorDict(group, batch_size=(k, m)),
                    "state": torch.from_numpy(np.stack([s for _, s in observations])), **flags}
         else:
-            out = {self._observation_key: torch.from_numpy(np.stack(observations)), **flags}
+            stacked = _as_tensors(stack_observations(observations))
+            if not isinstance(stacked, dict):
+                stacked = {self._observation_keys[0]: stacked}
+            out = {**stacked, **flags}
             if rewards is not None:
                 out["reward"] = torch.from_numpy(rewards).reshape(k, 1)
         return TensorDict(out, batch_size=(k,))

@@ -79,12 +79,13 @@ class TrainConfig:
     def _check_model(self) -> None:
         if self.model not in ENCODERS:
             raise ValueError(f"model must be one of {ENCODERS}, got {self.model!r}")
-        if (self.env.obs_type == "pixels") != (self.model in IMAGE_ENCODERS):
+        if self.env.sees_image != (self.model in IMAGE_ENCODERS):
             raise ValueError(f"model {self.model!r} does not fit obs_type {self.env.obs_type!r}: "
                              f"use mlp for state, one of {IMAGE_ENCODERS} for pixels")
         # getattr: an algorithm written from scratch need not have the option.
-        if getattr(self.algorithm, "augment_pad", 0) and self.env.obs_type != "pixels":
-            raise ValueError(f"augment_pad shifts images: it needs obs_type 'pixels', not "
+        if getattr(self.algorithm, "augment_pad", 0) and not self.env.sees_image:
+            raise ValueError(f"augment_pad shifts images: it needs obs_type 'pixels' or "
+                             f"'pixels_proprio', not "
                              f"{self.env.obs_type!r} (use augment_pad 0)")
         if self.model == "cnn" and self.env.image_size < CNN_MIN_IMAGE_SIZE:
             raise ValueError(f"image_size must be at least {CNN_MIN_IMAGE_SIZE} for the cnn "

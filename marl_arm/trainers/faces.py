@@ -46,7 +46,12 @@ def make_env(face: str, env_config: ArmGraspConfig, seed: int) -> EnvBase:
 
 @dataclass(frozen=True)
 class EnvKeys:
-    """The tensordict keys of one env view."""
+    """The tensordict keys of one env view.
+
+    `observation` is the image or the state vector a network encodes; `proprio` the arm's
+    proprioception beside the image (`obs_type="pixels_proprio"`), else None; `state` the
+    global state of the joint face, else None.
+    """
 
     observation: str | tuple
     action: str | tuple
@@ -54,16 +59,40 @@ class EnvKeys:
     done: str | tuple
     terminated: str | tuple
     state: str | None
+    proprio: str | tuple | None = None
 
     @classmethod
     def of(cls, env: EnvBase) -> "EnvKeys":
-        observation = next(k for k in env.observation_spec.keys(True, True)
-                           if (k[-1] if isinstance(k, tuple) else k) in ("observation", "pixels"))
-        group = observation[:-1] if isinstance(observation, tuple) else ()
+        leaves = list(env.observation_spec.keys(True, True))
+
+        def named(*names):
+            return next((k for k in leaves if (k[-1] if isinstance(k, tuple) else k) in names),
+                        None)
+
+        observation = named("observation", "pixels")
+        group = observation[:1] if isinstance(observation, tuple) else ()
         state = "state" if "state" in env.observation_spec.keys() else None
         return cls(observation, env.action_key, env.reward_key,
                    group + ("done",) if group else "done",
-                   group + ("terminated",) if group else "terminated", state)
+                   group + ("terminated",) if group else "terminated", state, named("proprio"))
+
+    @property
+    def inputs(self) -> list:
+        """The keys a policy or critic network reads, in the order of its arguments."""
+        return [self.observation] + ([self.proprio] if self.proprio is not None else [])
+
+    def entries(self, observation) -> dict:
+        """`observation` as the env gives it (an array, or a pixels/proprio dict) by key."""
+        if isinstance(observation, dict):
+            return {self.observation: observation["pixels"], self.proprio: observation["proprio"]}
+        return {self.observation: observation}
+
+
+def stack_observations(observations: list):
+    """`observations` stacked on a new first axis; dicts of arrays stacked entry by entry."""
+    if isinstance(observations[0], dict):
+        return {key: np.stack([o[key] for o in observations]) for key in observations[0]}
+    return np.stack(observations)
 
 
 class LearnedPolicy:
@@ -80,14 +109,15 @@ class LearnedPolicy:
 
     def _inputs(self, env: ArmGraspEnv, observations: dict) -> TensorDict:
         if self.face == "joint":
-            stacked = np.stack([observations[a] for a in env.possible_agents])
-            return TensorDict({self.keys.observation: torch.as_tensor(stacked),
-                               "state": torch.as_tensor(env.state())}, batch_size=[])
-        if env.config.obs_type == "pixels":
-            observation = observations[env.possible_agents[0]]
+            observation = stack_observations([observations[a] for a in env.possible_agents])
+            extra = {"state": torch.as_tensor(env.state())}
         else:
-            observation = env.state()
-        return TensorDict({self.keys.observation: torch.as_tensor(observation)}, batch_size=[])
+            observation = (observations[env.possible_agents[0]] if env.config.sees_image
+                           else env.state())
+            extra = {}
+        entries = {key: torch.as_tensor(value)
+                   for key, value in self.keys.entries(observation).items()}
+        return TensorDict({**entries, **extra}, batch_size=[])
 
     def act(self, env: ArmGraspEnv, observations: dict) -> dict:
         inputs = self._inputs(env, observations)

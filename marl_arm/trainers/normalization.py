@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.envs.observations import proprio_indices
 
 if TYPE_CHECKING:
     from marl_arm.trainers.config import TrainConfig
@@ -45,6 +46,15 @@ def _random_action(env: ArmGraspEnv, rng: np.random.Generator):
     if env.config.continuous:
         return rng.uniform(-1.0, 1.0, size=1).astype(np.float32)
     return int(rng.integers(env.config.actions_per_joint))
+
+
+def proprio_statistics(state_stats: tuple | None, config: TrainConfig) -> tuple | None:
+    """(mean, std) of the proprioception, shape (PROPRIO_SIZE,), the entries of `state()`'s
+    statistics it is made of; None unless `obs_type="pixels_proprio"`."""
+    if state_stats is None or config.env.obs_type != "pixels_proprio":
+        return None
+    indices = proprio_indices(config.env.num_objects)
+    return state_stats[0][indices], state_stats[1][indices]
 
 
 def observation_statistics(state_stats: tuple | None, config: TrainConfig) -> tuple | None:

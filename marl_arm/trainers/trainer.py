@@ -56,7 +56,7 @@ def build_agent(config: TrainConfig) -> Algorithm:
     """
     algorithm_class = config.algorithm_class
     env = ArmGraspBatchEnv(config.face, config.env, [training_seed(config, 0)])
-    needs_stats = config.env.obs_type == "state" or algorithm_class.needs_state
+    needs_stats = config.env.obs_type != "pixels" or algorithm_class.needs_state
     stats = state_statistics(config) if needs_stats else None
     agent = algorithm_class(config, env, stats)
     env.close()

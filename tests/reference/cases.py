@@ -19,6 +19,9 @@ def _cases() -> dict:
         cases[f"{algo}-state"] = dict(TINY, algo=algo)
         cases[f"{algo}-pixels"] = dict(TINY, algo=algo, obs_type="pixels", model="cnn",
                                        image_size=32)
+    for algo in ("dqn", "ppo", "vdn"):
+        cases[f"{algo}-pixels-proprio"] = dict(TINY, algo=algo, obs_type="pixels_proprio",
+                                               model="cnn", image_size=32)
     for algo in ("ppo", "mappo"):
         cases[f"{algo}-continuous"] = dict(TINY, algo=algo, continuous=True)
     for name, changes in (("no-replay", dict(replay=False)),

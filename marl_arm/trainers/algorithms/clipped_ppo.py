@@ -28,7 +28,7 @@ from marl_arm.trainers.algorithms.base import (
 )
 from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
-from marl_arm.trainers.normalization import observation_statistics
+from marl_arm.trainers.normalization import observation_statistics, proprio_statistics
 
 GRADIENT_CLIP_NORM = 1.0
 
@@ -73,13 +73,24 @@ class FactoredCategorical(torch.distributions.Independent):
         return self.mode
 
 
+class _LocScale(nn.Module):
+    """A network's outputs split into a Normal's loc and positive scale."""
+
+    def __init__(self, net: nn.Module):
+        super().__init__()
+        self.net, self.split = net, NormalParamExtractor()
+
+    def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.split(self.net(*inputs))
+
+
 class _Reshape(nn.Module):
     def __init__(self, net: nn.Module, shape: tuple[int, ...]):
         super().__init__()
         self.net, self.shape = net, shape
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        out = self.net(x)
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        out = self.net(*inputs)
         return out.reshape(*out.shape[:-1], *self.shape)
 
 
@@ -98,6 +109,7 @@ class ClippedPPO(Algorithm):
     def __init__(self, config, env: EnvBase, state_stats: tuple | None):
         super().__init__(config, env, state_stats)
         self.keys, self.state_stats = EnvKeys.of(env), state_stats
+        self.proprio_stats = proprio_statistics(state_stats, config)
         joint = self.face == "joint"
         prefix = (GROUP,) if joint else ()
         self.policy = self._make_actor(env, observation_statistics(state_stats, config))
@@ -127,8 +139,9 @@ class ClippedPPO(Algorithm):
         config, obs_shape = self.config, self.agent_observation_shape(env)
         if self.face == "joint":
             return JointNetwork(config.model, obs_shape, outputs, config.env.num_joints,
-                                config.algorithm.share_params, True, input_stats)
-        return SingleNetwork(config.model, obs_shape, outputs, input_stats)
+                                config.algorithm.share_params, True, input_stats,
+                                self.proprio_stats)
+        return SingleNetwork(config.model, obs_shape, outputs, input_stats, self.proprio_stats)
 
     def _make_actor(self, env: EnvBase, input_stats) -> ProbabilisticActor:
         joint, m = self.face == "joint", self.config.env.num_joints
@@ -138,7 +151,7 @@ class ClippedPPO(Algorithm):
             if not self.config.env.continuous else None
         if self.config.env.continuous:
             outputs, out_keys = 2 * per_agent, [prefix + ("loc",), prefix + ("scale",)]
-            body = nn.Sequential(self.network(env, outputs, input_stats), NormalParamExtractor())
+            body = _LocScale(self.network(env, outputs, input_stats))
             distribution, kwargs = TanhNormal, {"low": -1.0, "high": 1.0}
             in_keys = out_keys
         else:
@@ -148,14 +161,14 @@ class ClippedPPO(Algorithm):
             distribution = torch.distributions.Categorical if joint else FactoredCategorical
             kwargs, in_keys = {}, {"logits": out_keys[0]}
         return ProbabilisticActor(
-            TensorDictModule(body, in_keys=[self.keys.observation], out_keys=out_keys),
+            TensorDictModule(body, in_keys=self.keys.inputs, out_keys=out_keys),
             in_keys=in_keys, out_keys=[self.keys.action], spec=env.full_action_spec_unbatched,
             distribution_class=distribution, distribution_kwargs=kwargs, return_log_prob=True)
 
     def make_critic(self, env: EnvBase, input_stats) -> ValueOperator:
         """The critic: by default the actor's kind of network on the agent's observation."""
         return ValueOperator(self.network(env, 1, input_stats),
-                             in_keys=[self.keys.observation], out_keys=[self.value_key])
+                             in_keys=self.keys.inputs, out_keys=[self.value_key])
 
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
         """Advantages and value targets of the whole batch (GAE), before it is split."""

@@ -23,7 +23,7 @@ from torchrl.envs import EnvBase
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import HardUpdate, SoftUpdate, ValueEstimators
 
-from marl_arm.envs.observations import state_size
+from marl_arm.envs.observations import PROPRIO_SIZE, state_size
 from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
@@ -36,7 +36,7 @@ from marl_arm.trainers.algorithms.base import (
 from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
 from marl_arm.trainers.n_step import n_step_transitions, steps_key_beside
-from marl_arm.trainers.normalization import observation_statistics
+from marl_arm.trainers.normalization import observation_statistics, proprio_statistics
 
 GRADIENT_CLIP_NORM = 10.0
 REPLAY_DIR = "replay"  # a memmap buffer's files, inside the run directory
@@ -105,7 +105,7 @@ class QLearning(Algorithm):
         self.action_value_key = prefix + ("action_value",)
         self.chosen_value_key = prefix + ("chosen_action_value",)
         q_module = TensorDictModule(self._q_network(env, state_stats),
-                                    in_keys=[self.keys.observation],
+                                    in_keys=self.keys.inputs,
                                     out_keys=[self.action_value_key])
         value_module = QValueModule(
             action_value_key=self.action_value_key,
@@ -136,13 +136,14 @@ class QLearning(Algorithm):
         """Observation -> Q-values: (..., n) for the whole arm, (..., m, n) per joint."""
         config = self.config
         input_stats = observation_statistics(state_stats, config)
+        proprio_stats = proprio_statistics(state_stats, config)
         n_actions = env.full_action_spec_unbatched[self.keys.action].space.n
         obs_shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
         if self.face == "joint":
             return JointNetwork(config.model, obs_shape[1:], n_actions, config.env.num_joints,
                                 config.algorithm.share_params, shared_image=True,
-                                input_stats=input_stats)
-        return SingleNetwork(config.model, obs_shape, n_actions, input_stats)
+                                input_stats=input_stats, proprio_stats=proprio_stats)
+        return SingleNetwork(config.model, obs_shape, n_actions, input_stats, proprio_stats)
 
     @property
     def loss_function(self) -> str:
@@ -178,8 +179,10 @@ class QLearning(Algorithm):
 
         config, options = self.config, self.config.algorithm
         agents = config.env.num_joints if self.face == "joint" else 1
-        if config.env.obs_type == "pixels":
+        if config.env.sees_image:
             observation_bytes = config.env.image_size ** 2 * 3
+            if config.env.obs_type == "pixels_proprio":
+                observation_bytes += 4 * PROPRIO_SIZE
         else:
             observation_bytes = 4 * (state_size(1) + config.env.num_joints)
         per_frame = 2 * agents * observation_bytes  # observation and next observation
