@@ -1,4 +1,5 @@
-"""The `drq` image encoder: DrQ's layers, shapes and the options that choose it."""
+"""The image encoders beyond the small CNN (`drq`, `keypoints`) and the proprioception head:
+layers, shapes and the options that choose them."""
 from __future__ import annotations
 
 import pytest
@@ -7,7 +8,14 @@ from torch import nn
 
 from marl_arm.cli import main as cli_main
 from marl_arm.models import JointNetwork, SingleNetwork, make_encoder, parameter_count
-from marl_arm.models.encoders import DRQ_FEATURES, ENCODERS, IMAGE_ENCODERS
+from marl_arm.models.encoders import (
+    DRQ_FEATURES,
+    ENCODERS,
+    IMAGE_ENCODERS,
+    KEYPOINT_HIDDEN,
+    KEYPOINTS,
+    SpatialSoftmax,
+)
 from marl_arm.trainers import TrainConfig
 
 
@@ -81,3 +89,32 @@ def test_proprio_standardisation_is_part_of_the_network():
     state = network.state_dict()
     assert torch.equal(state["head.standardize.mean"], PROPRIO_STATS[0])
     assert torch.equal(state["head.standardize.std"], PROPRIO_STATS[1])
+
+
+def test_spatial_softmax_finds_each_maps_peak():
+    """A map that is high at one pixel gives that pixel's (x, y) in [-1, 1], left/top -1."""
+    softmax = SpatialSoftmax(5, 9)
+    maps = torch.zeros(2, 3, 5, 9)
+    peaks = [[(0, 0), (4, 8), (2, 4)], [(1, 6), (3, 2), (0, 8)]]
+    for b, per_map in enumerate(peaks):
+        for k, (row, col) in enumerate(per_map):
+            maps[b, k, row, col] = 50.0
+    points = softmax(maps).reshape(2, 3, 2)
+    expected = torch.tensor([[[-1 + 2 * col / 8, -1 + 2 * row / 4] for row, col in per_map]
+                             for per_map in peaks])
+    assert torch.allclose(points, expected, atol=1e-4)
+    assert torch.allclose(softmax(torch.zeros(1, 1, 5, 9)), torch.zeros(1, 2), atol=1e-6)
+
+
+@pytest.mark.parametrize("size", [16, 64])
+def test_the_keypoint_encoder_reduces_an_image_to_points_then_features(size):
+    encoder = make_encoder("keypoints", (size, size, 3))
+    assert encoder.features == KEYPOINT_HIDDEN
+    softmax = next(m for m in encoder.modules() if isinstance(m, SpatialSoftmax))
+    assert softmax.grid.shape[1] == 2
+    maps = [m for m in encoder.modules() if isinstance(m, nn.Conv2d)][-1]
+    assert maps.out_channels == KEYPOINTS and maps.kernel_size == (1, 1)
+    images = torch.randint(0, 256, (4, 2, size, size, 3), dtype=torch.uint8)
+    assert encoder(images).shape == (4, 2, KEYPOINT_HIDDEN)
+    assert TrainConfig.from_options(obs_type="pixels_proprio", model="keypoints").model == \
+        "keypoints"

@@ -1,5 +1,5 @@
-"""Feature extractors: an MLP for state vectors; a small CNN, DrQ's encoder and ResNet-18/34/50
-for images.
+"""Feature extractors: an MLP for state vectors; a small CNN, DrQ's encoder, a keypoint encoder
+(spatial softmax) and ResNet-18/34/50 for images.
 
 Images arrive as the env gives them, uint8 of shape (..., H, W, 3); encoders scale them to [0, 1]
 and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
@@ -10,10 +10,12 @@ import torch
 import torchvision
 from torch import nn
 
-ENCODERS = ("mlp", "cnn", "drq", "resnet18", "resnet34", "resnet50")
+ENCODERS = ("mlp", "cnn", "drq", "keypoints", "resnet18", "resnet34", "resnet50")
 IMAGE_ENCODERS = ENCODERS[1:]
 CNN_MIN_IMAGE_SIZE = 21  # the smallest image the small CNN's 5/5/3 stride-2 convolutions fit
 DRQ_FEATURES = 50  # DrQ's feature_dim
+KEYPOINTS = 32  # feature maps the keypoint encoder reduces to one (x, y) point each
+KEYPOINT_HIDDEN = 256
 
 
 class _FlattenBatch(nn.Module):
@@ -73,6 +75,39 @@ def _drq(size: int) -> tuple[nn.Module, int]:
     return nn.Sequential(convs, trunk), DRQ_FEATURES
 
 
+class SpatialSoftmax(nn.Module):
+    """(B, K, H, W) feature maps -> (B, 2K): each map's softmax-weighted mean pixel position,
+    (x, y) in [-1, 1] (left/top -1), at a learned temperature (Levine et al., 2016).
+
+    The map's activations become a distribution over where its feature is; its mean is that
+    feature's position as a number, which a convolution-then-linear stack must otherwise learn
+    to read from which units fire."""
+
+    def __init__(self, height: int, width: int):
+        super().__init__()
+        ys, xs = torch.meshgrid(torch.linspace(-1.0, 1.0, height),
+                                torch.linspace(-1.0, 1.0, width), indexing="ij")
+        self.register_buffer("grid", torch.stack([xs.reshape(-1), ys.reshape(-1)], dim=1))
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+
+    def forward(self, maps: torch.Tensor) -> torch.Tensor:
+        weights = torch.softmax(maps.flatten(2) / self.log_temperature.exp(), dim=-1)
+        return (weights @ self.grid).flatten(1)  # (B, K, H*W) @ (H*W, 2)
+
+
+def _keypoints(size: int) -> tuple[nn.Module, int]:
+    """A 5x5 stride-2 convolution and two 3x3 ones of 32 channels (a 64x64 image leaves them at
+    26x26), a 1x1 convolution to `KEYPOINTS` maps, their spatial softmax (2 * `KEYPOINTS`
+    coordinates), then a linear layer of `KEYPOINT_HIDDEN` ReLU units."""
+    convs = nn.Sequential(nn.Conv2d(3, 32, 5, stride=2), nn.ReLU(),
+                          nn.Conv2d(32, 32, 3), nn.ReLU(), nn.Conv2d(32, 32, 3), nn.ReLU(),
+                          nn.Conv2d(32, KEYPOINTS, 1))
+    with torch.no_grad():
+        _, _, height, width = convs(torch.zeros(1, 3, size, size)).shape
+    return nn.Sequential(convs, SpatialSoftmax(height, width),
+                         nn.Linear(2 * KEYPOINTS, KEYPOINT_HIDDEN), nn.ReLU()), KEYPOINT_HIDDEN
+
+
 def _resnet(name: str) -> tuple[nn.Module, int]:
     """torchvision's ResNet, untrained, its 7x7 stride-2 stem replaced by a 3x3 stride-1 one.
 
@@ -114,6 +149,8 @@ def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
         body, features = _small_cnn(obs_shape[0])
     elif name == "drq":
         body, features = _drq(obs_shape[0])
+    elif name == "keypoints":
+        body, features = _keypoints(obs_shape[0])
     else:
         body, features = _resnet(name)
     return _FlattenBatch(body, 3, features, image=True)

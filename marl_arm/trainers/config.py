@@ -40,7 +40,7 @@ class TrainConfig:
     env: ArmGraspConfig = option(TRAINING_ENV, "the task (ArmGraspConfig)")
     algorithm: AlgorithmConfig | None = option(None, "the algorithm's own options (None: its "
                                                      "defaults)")
-    model: str = option("mlp", "mlp (state), cnn, drq, resnet18, resnet34 or resnet50 "
+    model: str = option("mlp", "mlp (state), cnn, drq, keypoints, resnet18, resnet34 or resnet50 "
                                "(pixels)")
     frames: int = option(60_000, "environment steps to train for")
     frames_per_batch: int = option(200, "steps collected between updates")

@@ -8,12 +8,21 @@
 | `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
 | `sweep` | every action-space algorithm at each learning rate of `SWEEP_LRS` | the fair fight |
 | `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
+| `pixel-recipe` | dqn on the image; with proprioception, the tray camera, the shift | ablation |
 
 Adding a study: one module here defining `STUDY`, and one line in `STUDIES` below.
 """
 from __future__ import annotations
 
-from marl_arm.bench.studies import action_space, depth, joints, pixels, replay, sweep
+from marl_arm.bench.studies import (
+    action_space,
+    depth,
+    joints,
+    pixel_recipe,
+    pixels,
+    replay,
+    sweep,
+)
 from marl_arm.bench.study import PROFILES, Study, check_profile
 
 STUDIES: dict[str, Study] = {study.name: study for study in (
@@ -23,6 +32,7 @@ STUDIES: dict[str, Study] = {study.name: study for study in (
     joints.STUDY,
     sweep.STUDY,
     pixels.STUDY,
+    pixel_recipe.STUDY,
 )}
 
 
