@@ -77,6 +77,23 @@ def probability_of_improvement(scores_x, scores_y, reps: int = BOOTSTRAP_REPS,
     return float(points["x>y"][0]), float(low), float(high)
 
 
+def iqm_difference(scores_x, scores_y, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
+                   ) -> tuple[float, float, float]:
+    """(IQM(X) - IQM(Y), low, high) with a bootstrap 95% interval resampling X's and Y's runs
+    independently; the same inputs as `probability_of_improvement`."""
+    x, y = _finite(scores_x), _finite(scores_y)
+    if not x.size or not y.size:
+        raise ValueError(f"iqm_difference needs finite scores on both sides, got {x.size} and "
+                         f"{y.size}")
+    with _seeded(seed):
+        points, intervals = library.get_interval_estimates(
+            {"x-y": [x, y]},
+            lambda a, b: np.array([metrics.aggregate_iqm(a) - metrics.aggregate_iqm(b)]),
+            reps=reps, confidence_interval_size=CONFIDENCE)
+    low, high = intervals["x-y"][:, 0]
+    return float(points["x-y"][0]), float(low), float(high)
+
+
 def performance_profile(score_dict: dict, thresholds, reps: int = BOOTSTRAP_REPS,
                         seed: int = BOOTSTRAP_SEED) -> dict:
     """Per row, the share of its runs scoring above each threshold, with a bootstrap band.

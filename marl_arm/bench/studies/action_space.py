@@ -18,9 +18,17 @@ from marl_arm.bench.studies._shared import (
 )
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, paper
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 _PAPER = {"dqn": {"steps": 46, "training_h": 7.5}, "ppo": {"steps": 73, "training_h": 13.5}}
 
+
+FINDINGS = (
+    Finding("Table 2, success", "dqn", "ppo"),
+    Finding("Table 2, steps", "dqn", "ppo", "mean_success_steps"),
+    Finding("one agent or one per joint, value learners", "dqn", "vdn"),
+    Finding("one agent or one per joint, policy gradient", "ppo", "mappo"),
+)
 
 _DEMO_ALGOS = ("dqn", "ppo", "iql")  # one learner per scheme
 _DEMO_FRAMES = 12_000
@@ -42,7 +50,7 @@ def _budgets() -> dict:
 
 STUDY = Study(
     name="action-space", title="Action space: one agent or one per joint (paper Table 2)",
-    budgets=_budgets(), rows=_rows,
+    budgets=_budgets(), rows=_rows, notes=(verdict_note(*FINDINGS),),
     columns=(ROW, ("scheme", column("scheme")), ("action space", column("action_space")),
              SUCCESS, STEPS, TRAIN_MIN, FRAMES_TO, SEEDS, ("paper steps", paper("steps")),
              ("paper training (h)", paper("training_h"))))

@@ -18,6 +18,7 @@ from marl_arm.bench.tables import (
     median,
     paper,
 )
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 _PAPER = {18: {"memory": "34.8m", "steps": 59, "policy_s": 0.82, "task_s": 48.48},
           34: {"memory": "67.2m", "steps": 46, "policy_s": 1.13, "task_s": 51.98},
@@ -44,6 +45,10 @@ _BUDGETS = {
 
 STUDY = Study(
     name="depth", title="Network depth on pixels (paper Table 1)", budgets=_BUDGETS, rows=_rows,
+    notes=(verdict_note(
+        Finding("Table 1, deeper takes fewer steps", "resnet50", "resnet18", "mean_success_steps"),
+        Finding("Table 1, shallower finishes a task sooner", "resnet18", "resnet50",
+                "seconds_per_task")),),
     columns=(ROW, ("layers", column("layers")),
              ("parameters (M)", learned("parameters", 1e6, 2)),
              ("memory (MB)", learned("megabytes", 1, 1)), SUCCESS, STEPS,

@@ -5,6 +5,7 @@ from __future__ import annotations
 from marl_arm.bench.studies._shared import STATE, action_space_name, scheme, state_budgets
 from marl_arm.bench.study import RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, learned
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 _JOINT_COUNTS = {"smoke": (2, 7), "quick": (2, 3, 4, 5, 6, 7), "paper": (2, 3, 4, 5, 6, 7)}
 _ALGOS = {"smoke": ("dqn", "vdn"), "quick": ("dqn", "vdn"), "paper": ("dqn", "ppo", "vdn", "mappo")}
@@ -20,6 +21,8 @@ def _rows(profile: str) -> list[RunSpec]:
 STUDY = Study(
     name="joints", title="Scaling with the number of joints (beyond the paper)",
     budgets=state_budgets(6_000, 200_000), rows=_rows, baseline_columns={"num_joints": "joints"},
+    notes=(verdict_note(*(Finding(f"one agent or one per joint at m={m}", f"dqn m={m}",
+                                  f"vdn m={m}") for m in range(2, 8))),),
     columns=(ROW, ("joints", column("joints")), ("scheme", column("scheme")),
              ("action space", column("action_space")),
              ("parameters (M)", learned("parameters", 1e6, 3)),

@@ -19,6 +19,7 @@ from marl_arm.bench.tables import (
     TRAIN_MIN,
     column,
 )
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 IMAGE = dict(obs_type="pixels", model="cnn")
 WITH_PROPRIO = dict(obs_type="pixels_proprio", model="cnn")
@@ -55,6 +56,10 @@ _BUDGETS = {
 STUDY = Study(
     name="pixel-recipe", title="What dqn needs to grasp from the image", budgets=_BUDGETS,
     rows=_rows,
+    notes=(verdict_note(
+        Finding("proprioception", "image + proprioception", "image"),
+        Finding("tray camera", "image + proprioception, tray camera", "image + proprioception"),
+        Finding("random shift", "image + proprioception, shift 4", "image + proprioception")),),
     columns=(ROW, ("observation", column("observation")), ("camera", column("camera")),
              ("shift (px)", column("shift")), SUCCESS, STEPS, TRAIN_MIN, FRAMES_PER_S,
              FRAMES_TO, SEEDS))

@@ -15,6 +15,7 @@ from marl_arm.bench.tables import (
     learned,
     median,
 )
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 _ALGOS = {"smoke": ("dqn", "mappo"), "quick": ACTION_SPACE_ALGOS, "paper": ACTION_SPACE_ALGOS}
 
@@ -38,6 +39,8 @@ _BUDGETS = {
 
 STUDY = Study(
     name="pixels", title="Every algorithm on pixels (small CNN)", budgets=_BUDGETS, rows=_rows,
+    notes=(verdict_note(Finding("Table 2 on pixels, success", "dqn", "ppo"),
+                        Finding("one agent or one per joint on pixels", "dqn", "vdn")),),
     columns=(ROW, ("scheme", column("scheme")), ("model", column("model")),
              ("parameters (M)", learned("parameters", 1e6, 3)), SUCCESS, STEPS,
              ("policy ms/step", learned("policy_ms_per_step", 1, 2, median)), TRAIN_MIN,

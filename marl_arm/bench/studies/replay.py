@@ -15,6 +15,7 @@ from marl_arm.bench.tables import (
     converge,
     paper,
 )
+from marl_arm.bench.verdicts import Finding, verdict_note
 
 _ROWS = [
     ("replay, 1 process", {"replay": True, "collectors": 1, "sampling_threads": 0},
@@ -36,6 +37,9 @@ def _rows(profile: str) -> list[RunSpec]:
 STUDY = Study(
     name="replay", title="Replay and threads (paper Table 3)",
     budgets=state_budgets(15_000, 300_000), rows=_rows,
+    notes=(verdict_note(Finding("Table 3, replay", "replay, 1 process", "no replay"),
+                        Finding("two collector processes", "replay, 2 collector processes",
+                                "replay, 1 process")),),
     columns=(ROW, ("replay", column("replay")), ("collector processes", column("collectors")),
              ("sampling threads", column("sampling_threads")), SUCCESS, TRAIN_MIN,
              (f"minutes to {CONVERGED_SUCCESS:.0%} (seeds)", converge("wall_s", 60, 1)),

@@ -1,0 +1,53 @@
+"""Verdicts are computed from the runs: holds, reversed or not separable, by the interval of the
+probability of improvement."""
+from __future__ import annotations
+
+import pytest
+
+from marl_arm.bench.tables import RowGroup
+from marl_arm.bench.verdicts import Finding, judge, verdict_note
+
+
+def _group(label: str, success: list[float], steps: list[float] | None = None) -> RowGroup:
+    steps = steps or [20.0] * len(success)
+    finals = [{"success_rate": s, "mean_success_steps": n} for s, n in zip(success, steps)]
+    return RowGroup(label, "learned", {}, {}, finals, {})
+
+
+CLEARLY_BETTER = [0.90, 0.92, 0.95, 0.91, 0.93]
+CLEARLY_WORSE = [0.30, 0.35, 0.28, 0.40, 0.33]
+OVERLAPPING = [0.60, 0.80, 0.70, 0.90, 0.50]
+
+
+@pytest.mark.parametrize("x,y,verdict", [
+    (CLEARLY_BETTER, CLEARLY_WORSE, "**holds at 5 vs 5 seeds**"),
+    (CLEARLY_WORSE, CLEARLY_BETTER, "**reversed at 5 vs 5 seeds**"),
+    (OVERLAPPING, [0.70, 0.60, 0.80], "**not separable at 5 vs 3 seeds**"),
+])
+def test_the_verdict_follows_the_interval_of_the_probability_of_improvement(x, y, verdict):
+    line = judge(Finding("claim", "a", "b"), [_group("a", x), _group("b", y)])
+    assert verdict in line
+
+
+def test_a_lower_is_better_score_is_judged_the_right_way_round():
+    fewer = _group("deep", [0.5] * 4, steps=[10, 11, 12, 10])
+    more = _group("shallow", [0.5] * 4, steps=[30, 31, 29, 33])
+    assert "**holds at 4 vs 4 seeds**" in judge(Finding("steps", "deep", "shallow", "mean_success_steps"),
+                                [fewer, more])
+    assert "**reversed at 4 vs 4 seeds**" in judge(Finding("steps", "shallow", "deep", "mean_success_steps"),
+                                   [fewer, more])
+
+
+def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
+    line = judge(Finding("claim", "a", "b"),
+                 [_group("a", CLEARLY_BETTER), _group("b", CLEARLY_WORSE)])
+    assert "difference +0.59" in line  # IQM 0.92 - 0.33 (the middle three of five)
+    assert "no verdict" in judge(Finding("claim", "a", "c"), [_group("a", CLEARLY_BETTER)])
+    note = verdict_note(Finding("kept", "a", "c"), Finding("dropped", "x", "y"))(
+        [_group("a", CLEARLY_BETTER)])
+    assert "kept" in note and "dropped" not in note
+
+
+def test_an_unknown_score_is_refused():
+    with pytest.raises(ValueError, match="score must be one of"):
+        Finding("claim", "a", "b", score="reward")
