@@ -32,10 +32,11 @@ def test_the_verdict_follows_the_interval_of_the_probability_of_improvement(x, y
 def test_a_lower_is_better_score_is_judged_the_right_way_round():
     fewer = _group("deep", [0.5] * 4, steps=[10, 11, 12, 10])
     more = _group("shallow", [0.5] * 4, steps=[30, 31, 29, 33])
-    assert "**holds at 4 vs 4 seeds**" in judge(Finding("steps", "deep", "shallow", "mean_success_steps"),
-                                [fewer, more])
-    assert "**reversed at 4 vs 4 seeds**" in judge(Finding("steps", "shallow", "deep", "mean_success_steps"),
-                                   [fewer, more])
+    steps = "mean_success_steps"
+    assert "**holds at 4 vs 4 seeds**" in judge(Finding("steps", "deep", "shallow", steps),
+                                                [fewer, more])
+    assert "**reversed at 4 vs 4 seeds**" in judge(Finding("steps", "shallow", "deep", steps),
+                                                   [fewer, more])
 
 
 def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
