@@ -2,7 +2,8 @@
 
 Runs the run's deterministic policy on `--episodes` episodes seeded from its evaluation seed and
 sorts them by outcome, with each group's steps, the horizontal distance from the grasp point to
-the nearest object at the last step before the episode ended (cm; the grasp starts from there),
+the nearest object at the last observation before the episode ended (cm; the final action then
+moves the gripper once more, up to about 2 cm at this arm's reach, before the grasp starts),
 and that distance at the start. It tells a policy that cannot see where the object is (grasps far
 off) from one that does not dare (timeouts).
 

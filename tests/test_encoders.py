@@ -118,3 +118,12 @@ def test_the_keypoint_encoder_reduces_an_image_to_points_then_features(size):
     assert encoder(images).shape == (4, 2, KEYPOINT_HIDDEN)
     assert TrainConfig.from_options(obs_type="pixels_proprio", model="keypoints").model == \
         "keypoints"
+
+
+def test_the_hidden_layer_head_is_one_relu_layer_between_features_and_outputs():
+    network = SingleNetwork("cnn", (32, 32, 3), 27, hidden_head=True)
+    layers = [m for m in network.head.modules() if isinstance(m, nn.Linear)]
+    assert [(m.in_features, m.out_features) for m in layers] == [(256, 256), (256, 27)]
+    assert isinstance(SingleNetwork("cnn", (32, 32, 3), 27).head, nn.Linear)
+    joint = JointNetwork("cnn", (32, 32, 3), 3, 3, shared_image=True, hidden_head=True)
+    assert joint(torch.zeros(2, 3, 32, 32, 3, dtype=torch.uint8)).shape == (2, 3, 3)

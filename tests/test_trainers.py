@@ -182,6 +182,8 @@ def test_resume_refuses_a_changed_config(tmp_path, changes, named):
     (dict(epochs=3), "epochs is not a training option"),
     (dict(algo="qmix", eps_fraction=0.0), "eps_fraction"),
     (dict(torch_threads=-1), "torch_threads"),
+    (dict(obs_type="pixels", model="cnn", head="deep"), "head must be one of"),
+    (dict(obs_type="pixels_proprio", model="mlp"), "does not fit"),
 ])
 def test_bad_config_is_refused(changes, match):
     with pytest.raises(ValueError, match=match):

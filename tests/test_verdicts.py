@@ -42,11 +42,40 @@ def test_a_lower_is_better_score_is_judged_the_right_way_round():
 def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
     line = judge(Finding("claim", "a", "b"),
                  [_group("a", CLEARLY_BETTER), _group("b", CLEARLY_WORSE)])
-    assert "difference +0.59" in line  # IQM 0.92 - 0.33 (the middle three of five)
+    assert "difference X - Y +0.59" in line  # IQM 0.92 - 0.33 (the middle three of five)
     assert "no verdict" in judge(Finding("claim", "a", "c"), [_group("a", CLEARLY_BETTER)])
     note = verdict_note(Finding("kept", "a", "c"), Finding("dropped", "x", "y"))(
         [_group("a", CLEARLY_BETTER)])
     assert "kept" in note and "dropped" not in note
+
+
+def test_too_few_seeds_or_a_seed_without_the_score_give_no_verdict():
+    two = judge(Finding("claim", "a", "b"), [_group("a", [0.9, 0.9]), _group("b", [0.1, 0.1])])
+    assert "no verdict at 2 vs 2 seeds" in two and "holds" not in two
+    never_lifted = _group("a", [0.5, 0.5, 0.0], steps=[10, 10, float("nan")])
+    line = judge(Finding("steps", "a", "b", "mean_success_steps"),
+                 [never_lifted, _group("b", [0.5] * 3, steps=[30, 30, 30])])
+    assert "no verdict, some runs have no steps per success" in line
+
+
+def _converging(label: str, minutes: list) -> RowGroup:
+    """A row whose seed s first evaluates above 80% after minutes[s] (None: never)."""
+    curves = {seed: [{"frames": 1000, "wall_s": 60.0 * (m or 99), "success_rate": 0.2},
+                     {"frames": 2000, "wall_s": 60.0 * (m or 99) + 1,
+                      "success_rate": 0.9 if m else 0.3}]
+              for seed, m in enumerate(minutes)}
+    finals = [{"success_rate": 0.9, "frames": 2000, "wall_s": 100.0} for _ in minutes]
+    return RowGroup(label, "learned", {}, {}, finals, curves)
+
+
+def test_a_run_that_never_converges_counts_as_slower_than_any_that_did():
+    fast = _converging("replay", [3, 4, 3, 5, 4])
+    never = _converging("no replay", [None, None, 20, None, None])
+    line = judge(Finding("sooner", "replay", "no replay", "minutes_to_80"), [fast, never])
+    assert "**holds at 5 vs 5 seeds**" in line and "IQM difference" not in line
+    line = judge(Finding("sooner", "replay", "no replay", "minutes_to_80"),
+                 [fast, _converging("no replay", [9, 8, 9, 10, 12])])
+    assert "**holds" in line and "lower is better" in line and "difference X - Y -5" in line
 
 
 def test_an_unknown_score_is_refused():

@@ -11,9 +11,13 @@ and its stratified-bootstrap 95% interval:
 | below 0.5 | `reversed at N vs M seeds` |
 | contains 0.5 | `not separable at N vs M seeds` |
 
-The line also gives the difference of IQMs with its interval. A score where lower is better
-(steps per success) is compared negated, so "X better than Y" reads the same way for every
-score. A finding whose rows are missing or have no finite score says so instead of a verdict.
+Below `MIN_SEEDS` runs a side there is no verdict: with one or two runs a side that do not
+overlap the bootstrap interval collapses to [1, 1] whatever the truth. The line also gives the
+difference of IQMs (X - Y) with its interval. A score where lower is better (steps, times) is
+compared negated, so "X better than Y" reads the same way for every score. A run that never
+reached the point a time is measured at (80% success) counts as slower than every run that did.
+A finding whose rows are missing, or whose runs lack the score (a seed that never succeeded has
+no steps per success), says so instead of a verdict.
 """
 from __future__ import annotations
 
@@ -23,9 +27,31 @@ import numpy as np
 
 from marl_arm.bench.stats import iqm_difference, probability_of_improvement
 
-# score -> (what the verdict calls it, higher is better)
-SCORES = {"success_rate": ("success", True), "mean_success_steps": ("steps per success", False),
-          "seconds_per_task": ("seconds per task", False)}
+MIN_SEEDS = 3
+
+
+@dataclass(frozen=True)
+class Score:
+    """A per-run score: its name in the verdict, its direction, and how to read it per seed
+    from a `bench.tables.RowGroup` (NaN: the run has none)."""
+
+    label: str
+    higher_is_better: bool
+    per_seed: object  # RowGroup -> array of one value per seed
+    never_is_worst: bool = False  # NaN means "never reached": worse than any value
+
+
+SCORES = {
+    "success_rate": Score("success", True, lambda g: g.values("success_rate")),
+    "mean_success_steps": Score("steps per success", False,
+                                lambda g: g.values("mean_success_steps")),
+    "seconds_per_task": Score("seconds per task", False, lambda g: g.values("seconds_per_task")),
+    "frames_per_s": Score("training frames/s", True,
+                          lambda g: g.values("frames") / g.values("wall_s")),
+    "minutes_to_80": Score("minutes to 80% success", False,
+                           lambda g: np.array(g.converged("wall_s"), dtype=float) / 60,
+                           never_is_worst=True),
+}
 
 
 @dataclass(frozen=True)
@@ -33,10 +59,9 @@ class Finding:
     """The claim that row `x` does better than row `y` on `score` (a key of `SCORES`).
 
     Attributes:
-        name: what the claim is called in the table, e.g. "Table 3: replay".
+        name: what the claim is called in the table, e.g. "Table 3, replay".
         x, y: the two rows' labels.
-        score: the per-run field compared (`SCORES`: success rate, steps per success, seconds
-            per task).
+        score: the per-run score compared (a key of `SCORES`).
     """
 
     name: str
@@ -52,22 +77,35 @@ class Finding:
 def judge(finding: Finding, groups: list) -> str:
     """The verdict line of `finding` over the learned `groups` (`bench.tables.RowGroup`)."""
     by_label = {g.label: g for g in groups if g.kind == "learned"}
-    what, higher_is_better = SCORES[finding.score]
-    claim = f"{finding.x} better than {finding.y} on {what}"
+    score = SCORES[finding.score]
+    head = f"- **{finding.name}** ({finding.x} better than {finding.y} on {score.label})"
     missing = [label for label in (finding.x, finding.y) if label not in by_label]
     if missing:
-        return f"- **{finding.name}** ({claim}): no verdict, rows {missing} not run"
-    x, y = (by_label[label].values(finding.score) for label in (finding.x, finding.y))
-    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
-    if not x.size or not y.size:
-        return f"- **{finding.name}** ({claim}): no verdict, a row has no finite {what}"
-    sign = 1.0 if higher_is_better else -1.0
-    p, p_low, p_high = probability_of_improvement(sign * x, sign * y)
-    diff, d_low, d_high = iqm_difference(x, y)
+        return f"{head}: no verdict, rows {missing} not run"
+    x, y = (np.asarray(score.per_seed(by_label[label]), dtype=float)
+            for label in (finding.x, finding.y))
+    if min(x.size, y.size) < MIN_SEEDS:
+        return (f"{head}: no verdict at {x.size} vs {y.size} seeds (a verdict needs "
+                f"{MIN_SEEDS} a side)")
+    if score.never_is_worst:
+        x, y = (np.where(np.isnan(v), np.inf, v) for v in (x, y))
+    elif np.isnan(x).any() or np.isnan(y).any():
+        return f"{head}: no verdict, some runs have no {score.label}"
+    sign = 1.0 if score.higher_is_better else -1.0
+    # the bootstrap needs finite values: "never" is ranked last by a value above every other
+    finite = np.concatenate([x, y])[np.isfinite(np.concatenate([x, y]))]
+    last = (finite.max() + 1.0) if finite.size else 1.0
+    ranked_x, ranked_y = (np.where(np.isinf(v), last, v) for v in (x, y))
+    p, p_low, p_high = probability_of_improvement(sign * ranked_x, sign * ranked_y)
     verdict = "holds" if p_low > 0.5 else "reversed" if p_high < 0.5 else "not separable"
-    return (f"- **{finding.name}** ({claim}): **{verdict} at {x.size} vs {y.size} seeds**. "
-            f"P(better) = {p:.2f} [{p_low:.2f}, {p_high:.2f}]; IQM {what} difference "
-            f"{diff:+.2f} [{d_low:+.2f}, {d_high:+.2f}].")
+    line = (f"{head}: **{verdict} at {x.size} vs {y.size} seeds**. P(better) = {p:.2f} "
+            f"[{p_low:.2f}, {p_high:.2f}]")
+    if np.isfinite(x).all() and np.isfinite(y).all():
+        diff, d_low, d_high = iqm_difference(x, y)
+        direction = "" if score.higher_is_better else ", lower is better"
+        line += (f"; IQM difference X - Y {diff:+.2f} [{d_low:+.2f}, {d_high:+.2f}]"
+                 f"{direction}")
+    return line + "."
 
 
 def verdict_note(*findings: Finding):

@@ -5,8 +5,10 @@ value. `JointNetwork` maps per-agent observations (..., m, *obs_shape) to (..., 
 with `share_params` one encoder and head serve every agent, told apart by its one-hot id
 (already the tail of a state observation; appended to the image features otherwise).
 
-Given `proprio_stats`, a network also reads the arm's proprioception (..., [m,] P) beside the
-image: standardised, it joins the image features in a `ProprioHead`.
+The head over the encoder's features is linear, or with `hidden_head` one hidden layer of
+`PROPRIO_HIDDEN` ReLU units (`HEADS`). Given `proprio_stats`, a network also reads the arm's
+proprioception (..., [m,] P) beside the image: standardised, it joins the image features in a
+`ProprioHead`, which has that hidden layer.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from torch import nn
 from marl_arm.models.encoders import Standardize, make_encoder
 
 PROPRIO_HIDDEN = 256
+HEADS = ("linear", "mlp")  # the `head` option: `hidden_head=False` or True
 
 
 class ProprioHead(nn.Module):
@@ -37,10 +40,14 @@ class ProprioHead(nn.Module):
         return self.net(torch.cat([features, self.standardize(proprio)], dim=-1))
 
 
-def _head(features: int, outputs: int, proprio_stats: tuple | None) -> nn.Module:
-    if proprio_stats is None:
-        return nn.Linear(features, outputs)
-    return ProprioHead(features, outputs, proprio_stats)
+def _head(features: int, outputs: int, proprio_stats: tuple | None,
+          hidden: bool) -> nn.Module:
+    if proprio_stats is not None:
+        return ProprioHead(features, outputs, proprio_stats)
+    if hidden:
+        return nn.Sequential(nn.Linear(features, PROPRIO_HIDDEN), nn.ReLU(),
+                             nn.Linear(PROPRIO_HIDDEN, outputs))
+    return nn.Linear(features, outputs)
 
 
 def _apply(head: nn.Module, features: torch.Tensor, proprio: torch.Tensor | None):
@@ -48,13 +55,14 @@ def _apply(head: nn.Module, features: torch.Tensor, proprio: torch.Tensor | None
 
 
 class SingleNetwork(nn.Module):
-    """Encoder then a linear head with `outputs` units."""
+    """Encoder then a head with `outputs` units (linear, or see the module docstring)."""
 
     def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int,
-                 input_stats: tuple | None = None, proprio_stats: tuple | None = None):
+                 input_stats: tuple | None = None, proprio_stats: tuple | None = None,
+                 hidden_head: bool = False):
         super().__init__()
         self.encoder = make_encoder(model, obs_shape, input_stats=input_stats)
-        self.head = _head(self.encoder.features, outputs, proprio_stats)
+        self.head = _head(self.encoder.features, outputs, proprio_stats, hidden_head)
 
     def forward(self, observation: torch.Tensor,
                 proprio: torch.Tensor | None = None) -> torch.Tensor:
@@ -73,11 +81,13 @@ class JointNetwork(nn.Module):
         shared_image: the agents' images are identical (this env's pixels), so encode one.
         input_stats: (mean, std) of one agent's state observation, to standardise it.
         proprio_stats: (mean, std) of the proprioception, for a network that reads it.
+        hidden_head: a hidden layer in each head (always, with `proprio_stats`).
     """
 
     def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int, n_agents: int,
                  share_params: bool = True, shared_image: bool = False,
-                 input_stats: tuple | None = None, proprio_stats: tuple | None = None):
+                 input_stats: tuple | None = None, proprio_stats: tuple | None = None,
+                 hidden_head: bool = False):
         super().__init__()
         self.n_agents, self.share_params = n_agents, share_params
         self.is_image = len(obs_shape) == 3
@@ -87,7 +97,7 @@ class JointNetwork(nn.Module):
                                       for _ in range(copies))
         extra = n_agents if (share_params and self.is_image) else 0
         self.heads = nn.ModuleList(_head(self.encoders[0].features + extra, outputs,
-                                         proprio_stats) for _ in range(copies))
+                                         proprio_stats, hidden_head) for _ in range(copies))
 
     def forward(self, observation: torch.Tensor,
                 proprio: torch.Tensor | None = None) -> torch.Tensor:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from marl_arm.envs.config import ArmGraspConfig
 from marl_arm.models.encoders import CNN_MIN_IMAGE_SIZE, ENCODERS, IMAGE_ENCODERS
+from marl_arm.models.networks import HEADS
 from marl_arm.trainers.algorithms import ALGORITHMS, get_algorithm
 from marl_arm.trainers.algorithms.base import (
     AlgorithmConfig,
@@ -42,6 +43,9 @@ class TrainConfig:
                                                      "defaults)")
     model: str = option("mlp", "mlp (state), cnn, drq, keypoints, resnet18, resnet34 or resnet50 "
                                "(pixels)")
+    head: str = option("linear", "the output head over the encoder's features: linear, or "
+                                 "mlp (one hidden layer of 256 ReLU units; pixels_proprio "
+                                 "always has it)")
     frames: int = option(60_000, "environment steps to train for")
     frames_per_batch: int = option(200, "steps collected between updates")
     seed: int = option(0, "seed of training (episodes, networks, sampling)")
@@ -79,6 +83,8 @@ class TrainConfig:
     def _check_model(self) -> None:
         if self.model not in ENCODERS:
             raise ValueError(f"model must be one of {ENCODERS}, got {self.model!r}")
+        if self.head not in HEADS:
+            raise ValueError(f"head must be one of {HEADS}, got {self.head!r}")
         if self.env.sees_image != (self.model in IMAGE_ENCODERS):
             raise ValueError(f"model {self.model!r} does not fit obs_type {self.env.obs_type!r}: "
                              f"use mlp for state, one of {IMAGE_ENCODERS} for pixels")

@@ -2,15 +2,18 @@
 
 | face | TorchRL env | observation the policy reads | action |
 |---|---|---|---|
-| `"single"` | `GymWrapper` | the image, or `state()` | one integer in `0 .. n**m - 1` |
-| `"vector"` | `GymWrapper` | the image, or `state()` | `m` integers (or `m` floats, continuous) |
-| `"joint"` | `PettingZooWrapper(env=...)`, group `"joint"` | `[m, ...]` and `state()` | one each |
+| `"single"` | `GymWrapper` | the image (and proprioception), or `state()` | one integer in `0 .. n**m - 1` |
+| `"vector"` | `GymWrapper` | the image (and proprioception), or `state()` | `m` integers (or `m` floats, continuous) |
+| `"joint"` | `PettingZooWrapper(env=...)`, group `"joint"` | `[m, ...]` each, and `state()` | one each |
+
+With `obs_type="pixels_proprio"` the image is `"pixels"` and the proprioception `"proprio"`
+(under `("joint", "observation")` on the joint face).
 
 Keys are read from the specs by `EnvKeys`, never typed twice. `LearnedPolicy` runs a trained
 TorchRL policy on the `ArmGraspEnv` its face wraps, for seeded evaluation. The trainer collects
 through `batched_env.ArmGraspBatchEnv`, several envs as one, with these wrappers' keys and specs
 (tested equal to them).
-"""
+"""  # noqa: E501 (the table's rows)
 from __future__ import annotations
 
 import time

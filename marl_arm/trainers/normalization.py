@@ -51,8 +51,11 @@ def _random_action(env: ArmGraspEnv, rng: np.random.Generator):
 def proprio_statistics(state_stats: tuple | None, config: TrainConfig) -> tuple | None:
     """(mean, std) of the proprioception, shape (PROPRIO_SIZE,), the entries of `state()`'s
     statistics it is made of; None unless `obs_type="pixels_proprio"`."""
-    if state_stats is None or config.env.obs_type != "pixels_proprio":
+    if config.env.obs_type != "pixels_proprio":
         return None
+    if state_stats is None:
+        raise ValueError("obs_type 'pixels_proprio' needs the state statistics (its "
+                         "proprioception is standardised with them); got state_stats=None")
     indices = proprio_indices(config.env.num_objects)
     return state_stats[0][indices], state_stats[1][indices]
 

@@ -51,8 +51,9 @@ from marl_arm.trainers.normalization import state_statistics
 def build_agent(config: TrainConfig) -> Algorithm:
     """The `Algorithm` of `config.algo`, its specs read from a probe env.
 
-    The state statistics come from a seeded random rollout (for state observations, and for an
-    algorithm that reads `state()`); they are buffers of the networks, so checkpoints keep them.
+    The state statistics come from a seeded random rollout (for state observations, for the
+    proprioception of `pixels_proprio`, and for an algorithm that reads `state()`); they are
+    buffers of the networks, so checkpoints keep them.
     """
     algorithm_class = config.algorithm_class
     env = ArmGraspBatchEnv(config.face, config.env, [training_seed(config, 0)])

@@ -8,7 +8,7 @@
 | `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
 | `sweep` | every action-space algorithm at each learning rate of `SWEEP_LRS` | the fair fight |
 | `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
-| `pixel-recipe` | dqn on the image; with proprioception, the tray camera, the shift | ablation |
+| `pixel-recipe` | dqn on the image; hidden head, proprioception, tray camera, shift | ablation |
 
 Adding a study: one module here defining `STUDY`, and one line in `STUDIES` below.
 """

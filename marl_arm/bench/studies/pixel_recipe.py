@@ -1,9 +1,11 @@
-"""`pixel-recipe` (the paper's setting): what dqn needs to grasp from the camera image.
+"""`pixel-recipe` (the ablation behind the pixel headline): what dqn needs to grasp from the
+camera image.
 
-One row per ingredient on top of the image alone (the small CNN, the default camera), all at
-the same budget and seeds: the arm's proprioception beside the image (`pixels_proprio`), the
-camera narrowed onto the tray, and DrQ's random shift. The policy that is evaluated sees the
-image (and, where the row says so, the proprioception); no row reads the object's pose.
+One row per ingredient, all at the same budget and seeds: the image alone (the small CNN, its
+linear head, the default camera); a hidden layer in the head (the control for the next row,
+whose head has one); the arm's proprioception beside the image (`pixels_proprio`); then, with
+it, the camera narrowed onto the tray, and DrQ's random shift. The policy that is evaluated sees
+the image (and, where the row says so, the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
 
@@ -24,14 +26,16 @@ from marl_arm.bench.verdicts import Finding, verdict_note
 IMAGE = dict(obs_type="pixels", model="cnn")
 WITH_PROPRIO = dict(obs_type="pixels_proprio", model="cnn")
 _ROWS = [  # label, what the table says of it, training fields
-    ("image", {"observation": "image", "camera": "wide", "shift": 0}, IMAGE),
-    ("image + proprioception", {"observation": "image + proprioception", "camera": "wide",
-                                "shift": 0}, WITH_PROPRIO),
+    ("image", {"observation": "image", "head": "linear", "camera": "wide", "shift": 0}, IMAGE),
+    ("image, hidden-layer head", {"observation": "image", "head": "mlp", "camera": "wide",
+                                  "shift": 0}, dict(IMAGE, head="mlp")),
+    ("image + proprioception", {"observation": "image + proprioception", "head": "mlp",
+                                "camera": "wide", "shift": 0}, WITH_PROPRIO),
     ("image + proprioception, tray camera", {"observation": "image + proprioception",
-                                             "camera": "tray", "shift": 0},
+                                             "head": "mlp", "camera": "tray", "shift": 0},
      dict(WITH_PROPRIO, camera="tray")),
     ("image + proprioception, shift 4", {"observation": "image + proprioception",
-                                         "camera": "wide", "shift": 4},
+                                         "head": "mlp", "camera": "wide", "shift": 4},
      dict(WITH_PROPRIO, augment_pad=4)),
 ]
 
@@ -57,9 +61,11 @@ STUDY = Study(
     name="pixel-recipe", title="What dqn needs to grasp from the image", budgets=_BUDGETS,
     rows=_rows,
     notes=(verdict_note(
-        Finding("proprioception", "image + proprioception", "image"),
+        Finding("hidden-layer head", "image, hidden-layer head", "image"),
+        Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
         Finding("tray camera", "image + proprioception, tray camera", "image + proprioception"),
         Finding("random shift", "image + proprioception, shift 4", "image + proprioception")),),
-    columns=(ROW, ("observation", column("observation")), ("camera", column("camera")),
+    columns=(ROW, ("observation", column("observation")), ("head", column("head")),
+             ("camera", column("camera")),
              ("shift (px)", column("shift")), SUCCESS, STEPS, TRAIN_MIN, FRAMES_PER_S,
              FRAMES_TO, SEEDS))

@@ -37,9 +37,11 @@ def _rows(profile: str) -> list[RunSpec]:
 STUDY = Study(
     name="replay", title="Replay and threads (paper Table 3)",
     budgets=state_budgets(15_000, 300_000), rows=_rows,
-    notes=(verdict_note(Finding("Table 3, replay", "replay, 1 process", "no replay"),
+    notes=(verdict_note(Finding("Table 3, replay converges sooner", "replay, 1 process",
+                                "no replay", "minutes_to_80"),
+                        Finding("Table 3, replay learns more", "replay, 1 process", "no replay"),
                         Finding("two collector processes", "replay, 2 collector processes",
-                                "replay, 1 process")),),
+                                "replay, 1 process", "frames_per_s")),),
     columns=(ROW, ("replay", column("replay")), ("collector processes", column("collectors")),
              ("sampling threads", column("sampling_threads")), SUCCESS, TRAIN_MIN,
              (f"minutes to {CONVERGED_SUCCESS:.0%} (seeds)", converge("wall_s", 60, 1)),

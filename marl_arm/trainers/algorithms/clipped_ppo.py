@@ -73,15 +73,16 @@ class FactoredCategorical(torch.distributions.Independent):
         return self.mode
 
 
-class _LocScale(nn.Module):
-    """A network's outputs split into a Normal's loc and positive scale."""
+class _LocScale(nn.Sequential):
+    """A network's outputs split into a Normal's loc and positive scale. A `Sequential` of the
+    two, so that its parameters keep the names of checkpoints written before the network could
+    take the proprioception as a second input."""
 
     def __init__(self, net: nn.Module):
-        super().__init__()
-        self.net, self.split = net, NormalParamExtractor()
+        super().__init__(net, NormalParamExtractor())
 
     def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.split(self.net(*inputs))
+        return self[1](self[0](*inputs))
 
 
 class _Reshape(nn.Module):
@@ -137,11 +138,13 @@ class ClippedPPO(Algorithm):
     def network(self, env: EnvBase, outputs: int, input_stats) -> nn.Module:
         """The face's network with `outputs` per agent: (..., outputs) or (..., m, outputs)."""
         config, obs_shape = self.config, self.agent_observation_shape(env)
+        hidden_head = config.head == "mlp"
         if self.face == "joint":
             return JointNetwork(config.model, obs_shape, outputs, config.env.num_joints,
                                 config.algorithm.share_params, True, input_stats,
-                                self.proprio_stats)
-        return SingleNetwork(config.model, obs_shape, outputs, input_stats, self.proprio_stats)
+                                self.proprio_stats, hidden_head)
+        return SingleNetwork(config.model, obs_shape, outputs, input_stats, self.proprio_stats,
+                             hidden_head)
 
     def _make_actor(self, env: EnvBase, input_stats) -> ProbabilisticActor:
         joint, m = self.face == "joint", self.config.env.num_joints

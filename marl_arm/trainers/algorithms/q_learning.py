@@ -139,11 +139,14 @@ class QLearning(Algorithm):
         proprio_stats = proprio_statistics(state_stats, config)
         n_actions = env.full_action_spec_unbatched[self.keys.action].space.n
         obs_shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
+        hidden_head = config.head == "mlp"
         if self.face == "joint":
             return JointNetwork(config.model, obs_shape[1:], n_actions, config.env.num_joints,
                                 config.algorithm.share_params, shared_image=True,
-                                input_stats=input_stats, proprio_stats=proprio_stats)
-        return SingleNetwork(config.model, obs_shape, n_actions, input_stats, proprio_stats)
+                                input_stats=input_stats, proprio_stats=proprio_stats,
+                                hidden_head=hidden_head)
+        return SingleNetwork(config.model, obs_shape, n_actions, input_stats, proprio_stats,
+                             hidden_head)
 
     @property
     def loss_function(self) -> str:
