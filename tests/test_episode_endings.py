@@ -1,0 +1,30 @@
+"""`benchmarks/episode_endings.py` sorts a trained run's held-out episodes by how they ended."""
+from __future__ import annotations
+
+import os
+import sys
+
+from reference.cases import TINY, tiny_config
+
+from marl_arm.trainers import Trainer
+from marl_arm.trainers.trainer import evaluate_run
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+from episode_endings import episode_endings, summary_lines  # noqa: E402
+
+
+def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path):
+    config = tiny_config({**TINY, "algo": "dqn"}, str(tmp_path / "run"))
+    Trainer(config).run()
+    endings = episode_endings(config.out, 6)
+    evaluation = evaluate_run(config.out, 6)
+    assert [e["success"] for e in endings] == [bool(s) for s in evaluation["episode_successes"]]
+    assert [e["steps"] for e in endings] == evaluation["episode_steps"]
+    for ending in endings:
+        assert ending["start_cm"] >= 0 and ending["last_cm"] >= 0
+        # a success needs a grasp; a run that did not grasp ran to max_cycles
+        assert ending["grasp_attempted"] or (not ending["success"]
+                                             and ending["steps"] == config.env.max_cycles)
+    lines = summary_lines(endings)
+    counts = [int(line.split("|")[2]) for line in lines[2:]]
+    assert sum(counts) == 6 and len(counts) == 3
