@@ -4,10 +4,9 @@ from __future__ import annotations
 import os
 import sys
 
-from reference.cases import TINY, tiny_config
-
 from marl_arm.trainers import Trainer
 from marl_arm.trainers.trainer import evaluate_run
+from reference.cases import TINY, tiny_config
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
 from episode_endings import episode_endings, summary_lines  # noqa: E402
