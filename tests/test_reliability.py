@@ -359,13 +359,17 @@ def test_a_forked_child_does_not_keep_a_killed_holders_claim(tmp_path):
         "time.sleep(60)\n")])
     try:
         _wait_for_holder(os.path.join(tmp_path, LOCK_NAME), holder)
+        # The holder is killed only once its child exists: killed before it forks, no child
+        # would ever write its pid.
+        deadline = time.monotonic() + 120
+        while not (child_pid.exists() and child_pid.read_text()):
+            assert holder.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
         with pytest.raises(DirectoryBusy, match=f"pid {holder.pid} "):
             claim(tmp_path)
     finally:
         holder.kill()
         holder.wait()
-    while not child_pid.exists() or not child_pid.read_text():
-        time.sleep(0.05)
     child = int(child_pid.read_text())
     try:
         os.kill(child, 0)  # the forked child is still alive ...
