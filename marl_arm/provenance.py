@@ -53,7 +53,12 @@ def git_commit() -> str | None:
     return commit + ("-dirty" if dirty.strip() else "")
 
 
-TRAINING_CODE = ("marl_arm", "baselines")  # the packages whose code a result depends on
+# What a result depends on: the simulator, the tasks, the envs, the networks, the learners and
+# the evaluation, and the reference controllers. Not the harness that plans studies and draws
+# their tables (`marl_arm/bench`), the CLI or the provenance itself: a change there leaves every
+# trained number as it was, and a run's configuration is recorded beside it anyway.
+TRAINING_CODE = ("marl_arm/envs", "marl_arm/evaluation.py", "marl_arm/models", "marl_arm/robots",
+                 "marl_arm/sim", "marl_arm/tasks", "marl_arm/trainers", "baselines")
 
 
 def code_hash() -> str:
@@ -63,14 +68,22 @@ def code_hash() -> str:
     """
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     digest = hashlib.sha256()
-    for package in TRAINING_CODE:
-        for folder, _, files in sorted(os.walk(os.path.join(root, package))):
-            for name in sorted(f for f in files if f.endswith(".py")):
-                path = os.path.join(folder, name)
-                digest.update(os.path.relpath(path, root).encode() + b"\0")
-                with open(path, "rb") as stream:
-                    digest.update(stream.read() + b"\0")
+    for path in _training_files(root):
+        digest.update(os.path.relpath(path, root).encode() + b"\0")
+        with open(path, "rb") as stream:
+            digest.update(stream.read() + b"\0")
     return digest.hexdigest()
+
+
+def _training_files(root: str) -> list[str]:
+    files = []
+    for entry in TRAINING_CODE:
+        path = os.path.join(root, entry)
+        if os.path.isfile(path):
+            files.append(path)
+        for folder, _, names in os.walk(path):
+            files += [os.path.join(folder, name) for name in names if name.endswith(".py")]
+    return sorted(files)
 
 
 def provenance() -> dict:

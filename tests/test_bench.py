@@ -26,6 +26,7 @@ from marl_arm.bench.tables import ROW, build_table, table_csv
 from marl_arm.cli import main as cli_main
 from marl_arm.envs.config import ArmGraspConfig
 from marl_arm.evaluation import wilson_interval
+from marl_arm.provenance import code_hash
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Columns that time something: they differ between any two runs, and are not compared.
@@ -86,6 +87,8 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     assert meta["versions"]["torchrl"] and meta["machine"]["usable_cores"] >= 1
     exported = json.loads((study_dir / "marl_eval.json").read_text())
     assert set(exported["marl_arm"][study]) == {j["label"] for j in trained}
+    assert {r["code_hash"] for r in rows if r["kind"] != "eval"} == {code_hash()}
+    assert "**Stale**" not in markdown
 
 
 def test_a_killed_study_resumes_without_losing_a_finished_run(smoke, tmp_path):
@@ -261,7 +264,6 @@ def test_eval_prints_a_dash_when_nothing_succeeded(steps):
 
 def test_a_study_is_stale_unless_trained_with_the_current_code():
     from marl_arm.bench.freshness import stale_reason
-    from marl_arm.provenance import code_hash
 
     current = code_hash()
     assert stale_reason({"code_hash": current, "git_commit": "abc"}) is None
@@ -270,15 +272,35 @@ def test_a_study_is_stale_unless_trained_with_the_current_code():
                                                              "git_commit": "abc"})
 
 
-def test_the_code_hash_changes_with_the_code(tmp_path, monkeypatch):
+def test_each_run_says_whether_it_was_trained_with_the_current_code():
+    from marl_arm.bench.freshness import stale_reason
+
+    current, old = code_hash(), "0" * 64
+    meta = {"code_hash": old, "git_commit": "abc"}  # the runs' own hashes outrank the meta's
+
+    def row(label, kind, trained_with):
+        return {"label": label, "kind": kind, "code_hash": trained_with}
+
+    fresh = [row("dqn", "final", current), row("dqn", "eval", None),
+             row("random", "baseline", current)]
+    assert stale_reason(meta, fresh) is None
+    reason = stale_reason(meta, fresh + [row("vdn", "final", old), row("ppo", "final", None)])
+    assert reason.startswith("rows vdn, ppo were trained with code 000000000000, unrecorded")
+
+
+def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
     import marl_arm.provenance as provenance
 
     package = tmp_path / "repo" / "marl_arm"
-    package.mkdir(parents=True)
-    (package / "provenance.py").write_text("x = 1\n")
+    for folder in ("trainers", "bench"):
+        (package / folder).mkdir(parents=True)
+        (package / folder / "code.py").write_text("x = 1\n")
     monkeypatch.setattr(provenance, "__file__", str(package / "provenance.py"))
     first = provenance.code_hash()
-    (package / "provenance.py").write_text("x = 2\n")
+    (package / "bench" / "code.py").write_text("x = 2\n")  # how tables are drawn
+    (package / "cli.py").write_text("x = 2\n")
+    assert provenance.code_hash() == first
+    (package / "trainers" / "code.py").write_text("x = 2\n")  # how runs are trained
     assert provenance.code_hash() != first
 
 

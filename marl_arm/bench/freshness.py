@@ -1,21 +1,40 @@
-"""Whether a study's committed results were trained with the code that is here now.
+"""Whether a study's committed results were trained with the training code that is here now.
 
-A study's `meta.json` records `code_hash` (`marl_arm.provenance.code_hash`: every `.py` file of
-`marl_arm/` and `baselines/`) when the invocation that trained its runs started. A table whose
-hash differs from the current code's, or that has none, is stale: its numbers describe other
-code, and `marl-arm bench` and `marl-arm plot` say so.
+`marl_arm.provenance.code_hash` digests the training code (`TRAINING_CODE`: the simulator,
+tasks, envs, networks, learners, evaluation and baselines; not the harness that draws tables).
+Every finished run records the hash it was trained with (its `"final"` or `"baseline"` row of
+`runs.jsonl`); a study whose runs all carry the current hash is current, one with any other is
+stale, and the reason names the rows trained with other code (or with none recorded). A study
+none of whose runs recorded a hash falls back on `meta.json`'s `code_hash` (that of the first
+invocation that trained), which before this rule covered all of `marl_arm/` and so never
+matches now.
+`marl-arm bench` and `marl-arm plot` say when a study is stale.
 """
 from __future__ import annotations
 
 import json
 import os
 
+from marl_arm.bench.records import RUNS_NAME, read_runs
 from marl_arm.provenance import code_hash
 
+_RESULT_KINDS = ("final", "baseline")
 
-def stale_reason(meta: dict, current: str | None = None) -> str | None:
-    """Why the results of `meta` are stale, or None when they match the current code."""
+
+def stale_reason(meta: dict, rows: list[dict] | None = None,
+                 current: str | None = None) -> str | None:
+    """Why the results of `meta` (and its `runs.jsonl` `rows`) are stale, or None when every
+    run was trained with the current code."""
     current = current or code_hash()
+    results = [row for row in rows or () if row["kind"] in _RESULT_KINDS]
+    if any(row.get("code_hash") for row in results):
+        other = [row for row in results if row.get("code_hash") != current]
+        if not other:
+            return None
+        labels = list(dict.fromkeys(row["label"] for row in other))
+        hashes = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
+        return (f"rows {', '.join(labels)} were trained with code {', '.join(hashes)}, the "
+                f"current code is {current[:12]}; rerun them to make the table current")
     trained = meta.get("code_hash")
     if trained is None:
         return (f"trained at commit {meta.get('git_commit')}, before code hashes were recorded; "
@@ -32,4 +51,6 @@ def study_staleness(study_dir: str) -> str | None:
     if not os.path.exists(path):
         return None
     with open(path) as stream:
-        return stale_reason(json.load(stream))
+        meta = json.load(stream)
+    rows = read_runs(study_dir) if os.path.exists(os.path.join(study_dir, RUNS_NAME)) else None
+    return stale_reason(meta, rows)

@@ -3,7 +3,8 @@
 A job is a plain, picklable dict: a training run (`kind="train"`: one row of a study, one seed)
 or a baseline row (`kind="baseline"`: one controller on one env configuration). Running it
 writes `result.json` in its directory, atomically, as its last act: a directory with that file is
-finished and is never run again; one without it is resumed from its checkpoint.
+finished and is never run again; one without it is resumed from its checkpoint. The result
+records the `code_hash` of the training code that finished it (`marl_arm.bench.freshness`).
 """
 from __future__ import annotations
 
@@ -39,10 +40,12 @@ def run_job(job: dict, wait: bool = True) -> dict:
     try:
         if is_finished(job):  # checked under the claim: another invocation may have run it
             return read_result(job)
-        result = _train(job) if job["kind"] == "train" else _baseline(job)
         from marl_arm.atomic import write_json_atomic
+        from marl_arm.provenance import code_hash
 
-        write_json_atomic(result_path(job), result)
+        trained_with = code_hash()  # before the work: an edit while it runs makes it stale
+        result = _train(job) if job["kind"] == "train" else _baseline(job)
+        write_json_atomic(result_path(job), {**result, "code_hash": trained_with})
         return result
     finally:
         owner.release()

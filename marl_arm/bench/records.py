@@ -9,6 +9,8 @@ Every row carries `study`, `label` (the table row), `seed`, `columns` (what the 
 evaluation's `frames`, `wall_s`, `success_rate`, `mean_success_steps`, `episodes`,
 `first_seed` and per-episode `episode_successes` / `episode_steps`; a missing number (steps
 per success when nothing succeeded) is `null` (files written before this rule hold `NaN`).
+`"final"` and `"baseline"` rows carry the `code_hash` of the training code that produced them
+(`null` in runs finished before results recorded it).
 """
 from __future__ import annotations
 
@@ -28,7 +30,8 @@ def job_rows(job: dict, result: dict) -> list[dict]:
     """The `runs.jsonl` rows of one finished job."""
     base = {"study": job["study"], "label": job["label"], "seed": job["seed"],
             "columns": job["columns"], "paper": job["paper"]}
-    final = {k: result["final"].get(k) for k in EVAL_FIELDS}
+    final = {**{k: result["final"].get(k) for k in EVAL_FIELDS},
+             "code_hash": result.get("code_hash")}  # None: finished before runs recorded it
     if job["kind"] == "baseline":
         return [{**base, "kind": "baseline", "frames": 0, "wall_s": 0.0, **final}]
     rows = [{**base, "kind": "eval", "frames": point["frames"], "wall_s": point["wall_s"],

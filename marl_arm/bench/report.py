@@ -76,7 +76,7 @@ def regenerate(study_dir: str) -> dict:
               f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
               f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
               f"every number below is computed from `runs.jsonl`.\n\n")
-    stale = stale_reason(meta)
+    stale = stale_reason(meta, rows)
     if stale:
         header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
