@@ -1,4 +1,5 @@
-"""A study's report: `table.md`, `table.csv`, `plots/`, `marl_eval.json` and `meta.json`.
+"""A study's report: `table.md`, `table.csv`, `plots/`, `marl_eval.json`, `meta.json` and the
+study's own exports (the sweep's `picks.json`).
 
 `write_report` is called by the runner after the jobs; `regenerate` (`marl-arm plot STUDY`)
 redraws the table and plots of a finished study from its `runs.jsonl` and `meta.json` alone.
@@ -83,6 +84,8 @@ def regenerate(study_dir: str) -> dict:
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
     groups = group_rows(rows)
+    for name, make in study.exports:
+        write_json_atomic(os.path.join(study_dir, name), make(groups))
     for name, draw in study.plots:
         draw(groups, table, meta["title"], os.path.join(study_dir, "plots", name))
     return {"table": table, "meta": meta}

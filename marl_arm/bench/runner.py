@@ -26,6 +26,7 @@ from marl_arm.bench.jobs import is_finished, run_job
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
+from marl_arm.bench.tuning import TUNED_PROFILES, read_picks
 from marl_arm.locks import DirectoryBusy, claim
 from marl_arm.provenance import provenance
 from marl_arm.trainers.config import shared_options_for
@@ -72,21 +73,24 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
               rows: tuple[str, ...] | None = None) -> list[dict]:
     """Every job of a study under a profile: each row once per seed (only the rows labelled
     `rows`, when given), then the baselines, on the env config of the learned rows
-    (`Study.baseline_envs`)."""
+    (`Study.baseline_envs`). A tuned study's rows train with the sweep's picks for their
+    algorithm, under the budget's fields and over the row's own (`bench.tuning`)."""
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
     runs_dir = os.path.join(out, study_name, "runs", profile)
+    specs = [spec for spec in study.rows(profile) if rows is None or spec.label in rows]
+    picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in specs))) \
+        if study.tuned and profile in TUNED_PROFILES else {}
     jobs = []
-    for spec in study.rows(profile):
-        if rows is not None and spec.label not in rows:
-            continue
+    for spec in specs:
+        algo = spec.train["algo"]
         for seed in range(seeds):
             name = f"{_slug(spec.label)}-seed{seed}"
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
                          "seed": seed, "columns": spec.columns, "paper": spec.paper,
-                         "train": {**shared_options_for(spec.train["algo"], budget.train),
-                                   **spec.train, "seed": seed,
+                         "train": {**shared_options_for(algo, budget.train),
+                                   **picks.get(algo, {}), **spec.train, "seed": seed,
                                    "eval_seed": EVAL_SEED},
                          "final_episodes": budget.final_episodes,
                          "run_dir": os.path.join(runs_dir, name)})

@@ -73,6 +73,10 @@ class Study:
         plots: (file name, `draw(groups, table, title, path)`) pairs, drawn into `plots/`.
         baseline_columns: env field -> the table column naming it in the baseline rows, for the
             env fields on which the rows differ: one set of baselines per distinct config.
+        exports: (file name, `make(groups) -> dict`) pairs, written as JSON beside the table
+            (the sweep's `picks.json`).
+        tuned: whether its quick and paper runs train with the sweep's picks
+            (`bench.tuning`); state studies are, the sweep and the pixel studies are not.
     """
 
     name: str
@@ -83,6 +87,8 @@ class Study:
     notes: tuple = ()
     plots: tuple = field(default_factory=_default_plots)
     baseline_columns: dict = field(default_factory=dict)
+    exports: tuple = ()
+    tuned: bool = False
 
     def budget(self, profile: str) -> Budget:
         check_profile(profile)

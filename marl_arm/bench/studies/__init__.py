@@ -6,7 +6,7 @@
 | `action-space` | dqn (single), ppo (vectorized), iql, vdn, qmix, ippo, mappo | Table 2 |
 | `replay` | dqn, replay on (1 or 2 collectors, or 2 sampling threads) or off | Table 3 |
 | `joints` | dqn and vdn for m = 2..7 joints (plus ppo and mappo under `paper`) | beyond the paper |
-| `sweep` | every action-space algorithm at each learning rate of `SWEEP_LRS` | the fair fight |
+| `sweep` | every action-space algorithm on one grid (lr x a knob); picks for the rest | tuning |
 | `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
 | `pixel-recipe` | dqn on the image; hidden head, proprioception, tray camera, shift | ablation |
 

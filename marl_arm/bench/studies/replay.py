@@ -36,7 +36,7 @@ def _rows(profile: str) -> list[RunSpec]:
 
 STUDY = Study(
     name="replay", title="Replay and threads (paper Table 3)",
-    budgets=state_budgets(15_000, 300_000), rows=_rows,
+    tuned=True, budgets=state_budgets(15_000, 300_000), rows=_rows,
     notes=(verdict_note(Finding("Table 3, replay converges sooner", "replay, 1 process",
                                 "no replay", "minutes_to_80"),
                         Finding("Table 3, replay learns more", "replay, 1 process", "no replay"),

@@ -1,44 +1,64 @@
-"""`sweep`: every action-space algorithm at each learning rate of `SWEEP_LRS`, the same grid for
-each, on state; a note names each algorithm's best rate."""
+"""`sweep` (the tuning protocol): every action-space algorithm on the same kind of grid, on
+state, and the configuration each one trains with everywhere else.
+
+Each algorithm gets three learning rates times two values of one knob of its family (n-step
+returns for the value learners, epochs per batch for the PPO family): six points, 3 seeds each
+under `quick`. `bench.tuning.PICK_RULE` picks one point per algorithm; the table states the
+rule and the picks, and `picks.json` beside it is what the tuned studies read.
+"""
 from __future__ import annotations
 
 from dataclasses import replace
+from itertools import product
 
 from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, STATE, scheme, state_budgets
 from marl_arm.bench.study import RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, RowGroup, column
+from marl_arm.bench.tuning import PICK_RULE, PICKS_NAME, pick_configurations, picks_note
 
-SWEEP_LRS = (1e-4, 3e-4, 1e-3)  # Adam learning rates; 3e-4 is the default of every other study
+SWEEP_LRS = (3e-4, 1e-3, 3e-3)  # Adam learning rates: the default, and half a decade each side
+_VALUE_KNOB = {"n_steps": (1, 3)}        # n-step returns: how far each TD target looks
+_POLICY_KNOB = {"ppo_epochs": (4, 10)}   # passes over each batch (Stable-Baselines3's is 10)
+_KNOB = {"dqn": _VALUE_KNOB, "iql": _VALUE_KNOB, "vdn": _VALUE_KNOB, "qmix": _VALUE_KNOB,
+         "ppo": _POLICY_KNOB, "ippo": _POLICY_KNOB, "mappo": _POLICY_KNOB}
+# algo -> {training field: values}: the same search budget (6 points) for every algorithm
+GRID = {algo: {"lr": SWEEP_LRS, **_KNOB[algo]} for algo in ACTION_SPACE_ALGOS}
 _ALGOS = {"smoke": ("dqn", "vdn"), "quick": ACTION_SPACE_ALGOS, "paper": ACTION_SPACE_ALGOS}
 
 
+def _points(algo: str, profile: str) -> list[dict]:
+    grid = GRID[algo]
+    if profile == "smoke":  # the grid's two corners: the pick rule still has a choice
+        return [{field: values[k] for field, values in grid.items()} for k in (0, -1)]
+    return [dict(zip(grid, values)) for values in product(*grid.values())]
+
+
+def _label(algo: str, point: dict) -> str:
+    return algo + "".join(f" {field}={value:g}" for field, value in point.items())
+
+
 def _rows(profile: str) -> list[RunSpec]:
-    lrs = SWEEP_LRS[::2] if profile == "smoke" else SWEEP_LRS
-    return [RunSpec(f"{algo} lr={lr:g}", {"algo": algo, "scheme": scheme(algo), "lr": f"{lr:g}"},
-                    dict(algo=algo, lr=lr, **STATE))
-            for algo in _ALGOS[profile] for lr in lrs]
+    return [RunSpec(_label(algo, point), {"algo": algo, "scheme": scheme(algo), **point},
+                    dict(algo=algo, **point, **STATE))
+            for algo in _ALGOS[profile] for point in _points(algo, profile)]
 
 
 def _budgets() -> dict:
     budgets = state_budgets(15_000, 300_000)
-    return {**budgets, "quick": replace(budgets["quick"], seeds=2),
+    return {**budgets, "quick": replace(budgets["quick"], seeds=3),
             "paper": replace(budgets["paper"], seeds=3)}
 
 
-def best_learning_rates(groups: list[RowGroup]) -> str:
-    """The sweep's verdict: each algorithm's learning rate with the highest success IQM."""
-    best: dict = {}
-    for group in groups:
-        if group.kind == "learned":
-            algo, rate = group.columns["algo"], group.success()[0]
-            if algo not in best or rate > best[algo][1]:
-                best[algo] = (group.columns["lr"], rate)
-    return "Best learning rate per algorithm (success IQM): " + ", ".join(
-        f"{algo} {lr} ({rate:.2f})" for algo, (lr, rate) in best.items()) + "."
+def picks(groups: list[RowGroup]) -> dict:
+    """`picks.json`: the rule and, per algorithm, the point it picked."""
+    return {"rule": PICK_RULE, "picks": pick_configurations(groups, GRID)}
 
 
 STUDY = Study(
-    name="sweep", title="Learning-rate sweep: the same grid for every algorithm",
-    budgets=_budgets(), rows=_rows, notes=(best_learning_rates,),
+    name="sweep", title="Tuning sweep: the same grid for every algorithm",
+    budgets=_budgets(), rows=_rows,
+    notes=(lambda groups: picks_note(pick_configurations(groups, GRID)),),
+    exports=((PICKS_NAME, picks),),
     columns=(ROW, ("algo", column("algo")), ("scheme", column("scheme")), ("lr", column("lr")),
+             ("n-step", column("n_steps")), ("PPO epochs", column("ppo_epochs")),
              SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN, SEEDS))

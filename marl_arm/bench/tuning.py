@@ -1,0 +1,89 @@
+"""The tuning protocol: the sweep's rule for picking each algorithm's configuration, and the
+picks that the other state studies train with.
+
+The `sweep` study trains every algorithm on the same kind of grid (`sweep.GRID`: three learning
+rates times one knob of its family, 3 seeds a point) and writes `picks.json` beside its table:
+per algorithm, the grid point chosen by `PICK_RULE`. A study declared `tuned` trains its quick
+and paper runs with those picks (`read_picks`), so that no study runs an untuned default; a
+row's own fields still win (the replay study's buffer, say).
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+import numpy as np
+
+from marl_arm.bench.tables import RowGroup
+
+PICKS_NAME = "picks.json"
+TUNED_PROFILES = ("quick", "paper")  # smoke and demo runs keep the defaults: no sweep needed
+PICK_TOLERANCE = 0.02  # success IQMs this close to the best count as a tie
+PICK_RULE = (f"each algorithm's grid point with the highest final success IQM; points within "
+             f"{PICK_TOLERANCE} of it count as tied, and the tie goes to the one with the "
+             f"shortest mean training time")
+# Where the committed sweep lives, for runs written elsewhere (`--out`) that have none.
+COMMITTED_RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), "results")
+
+
+def pick_configurations(groups: list[RowGroup], grid: dict) -> dict:
+    """algo -> {"fields": {field: value}, "label", "success_iqm", "training_min"}: the point
+    `PICK_RULE` chooses among the learned rows of each algorithm of `grid` (algo -> {field:
+    values}); a row's grid fields are read from its columns (missing: not swept there)."""
+    picks = {}
+    for algo, fields in grid.items():
+        points = [g for g in groups if g.kind == "learned" and g.columns.get("algo") == algo]
+        if not points:
+            continue
+        scores = [g.success()[0] for g in points]
+        minutes = [float(np.mean(g.values("wall_s"))) / 60 for g in points]
+        tied = [k for k, score in enumerate(scores) if score >= max(scores) - PICK_TOLERANCE]
+        chosen = min(tied, key=lambda k: minutes[k])
+        columns = points[chosen].columns
+        picks[algo] = {"fields": {f: _value(columns[f]) for f in fields if f in columns},
+                       "label": points[chosen].label, "success_iqm": round(scores[chosen], 4),
+                       "training_min": round(minutes[chosen], 2)}
+    return picks
+
+
+def _value(cell):
+    """A grid field from a row's column: older sweeps wrote the learning rate as a string."""
+    return float(cell) if isinstance(cell, str) else cell
+
+
+def picks_note(picks: dict) -> str:
+    """The sweep table's line stating the rule and what it picked."""
+    chosen = "; ".join(f"{algo}: {', '.join(f'{k} {v:g}' for k, v in p['fields'].items())} "
+                       f"({p['success_iqm']:.2f})" for algo, p in picks.items())
+    return f"Picks ({PICK_RULE}; every tuned study trains with them): {chosen}."
+
+
+def picks_path(out: str) -> str:
+    """`<out>/sweep/picks.json`, or the committed one when `out` holds no sweep."""
+    here = os.path.join(out, "sweep", PICKS_NAME)
+    committed = os.path.join(COMMITTED_RESULTS, "sweep", PICKS_NAME)
+    return here if os.path.exists(here) or not os.path.exists(committed) else committed
+
+
+def read_picks(out: str, study: str, algos: list[str]) -> dict:
+    """algo -> the training fields the sweep picked, for each of `algos`; a `ValueError` when
+    the sweep has no picks or lacks one of them. Says on stderr which sweep they come from, and
+    when that sweep is stale."""
+    from marl_arm.bench.freshness import study_staleness
+
+    path = picks_path(out)
+    if not os.path.exists(path):
+        raise ValueError(f"study {study!r} trains with the sweep's picks and there is no {path}: "
+                         f"run `marl-arm bench sweep --profile quick` first")
+    with open(path) as stream:
+        picks = json.load(stream)["picks"]
+    missing = sorted(set(algos) - set(picks))
+    if missing:
+        raise ValueError(f"study {study!r} needs the sweep's picks for {missing}; {path} has "
+                         f"{sorted(picks)}: rerun the sweep with them")
+    stale = study_staleness(os.path.dirname(path))
+    print(f"marl-arm bench: {study} trains with the picks of {path}"
+          + (f" (stale: {stale})" if stale else ""), file=sys.stderr)
+    return {algo: picks[algo]["fields"] for algo in algos}

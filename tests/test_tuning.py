@@ -1,0 +1,89 @@
+"""The tuning protocol: the sweep's pick rule on data whose answer is known, and the tuned studies
+training with the picks."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+
+from marl_arm.bench import plan_jobs
+from marl_arm.bench.studies.sweep import GRID
+from marl_arm.bench.studies.sweep import STUDY as SWEEP
+from marl_arm.bench.tables import group_rows
+from marl_arm.bench.tuning import PICK_TOLERANCE, pick_configurations, read_picks
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _final(label: str, columns: dict, seed: int, success: float, minutes: float) -> dict:
+    return {"kind": "final", "label": label, "columns": columns, "seed": seed,
+            "success_rate": success, "wall_s": 60 * minutes}
+
+
+def _point(algo: str, lr: float, n_steps: int, successes: list, minutes: float) -> list[dict]:
+    columns = {"algo": algo, "lr": lr, "n_steps": n_steps}
+    return [_final(f"{algo} lr={lr:g} n_steps={n_steps}", columns, seed, success, minutes)
+            for seed, success in enumerate(successes)]
+
+
+def test_the_best_point_is_picked_and_a_tie_goes_to_the_faster():
+    rows = (_point("dqn", 3e-4, 1, [0.6, 0.6, 0.6], 2.0)
+            + _point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 3.0)
+            + _point("dqn", 1e-3, 3, [0.9 - PICK_TOLERANCE / 2] * 3, 2.5)  # tied, and faster
+            + _point("vdn", 3e-3, 3, [0.5, 0.5, 0.5], 1.0)
+            + _point("vdn", 3e-4, 1, [0.8, 0.8, 0.8], 9.0))
+    picks = pick_configurations(group_rows(rows), GRID)
+    assert picks["dqn"]["fields"] == {"lr": 1e-3, "n_steps": 3}
+    assert picks["vdn"]["fields"] == {"lr": 3e-4, "n_steps": 1}  # far better, though slower
+    assert set(picks) == {"dqn", "vdn"}  # an algorithm without points gets no pick
+
+
+def test_every_algorithm_gets_the_same_search_budget():
+    labels = [spec.label for spec in SWEEP.rows("quick")]
+    assert len(labels) == len(set(labels)) == 6 * len(GRID)
+    for fields in GRID.values():
+        assert fields["lr"] == (3e-4, 1e-3, 3e-3) and len(fields) == 2
+    assert SWEEP.budget("quick").seeds >= 3
+
+
+def _write_picks(out, picks: dict) -> None:
+    (out / "sweep").mkdir(parents=True)
+    fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1}
+              for algo, chosen in picks.items()}
+    (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
+
+
+def test_a_tuned_study_trains_with_the_picks_and_its_rows_own_fields_win(tmp_path):
+    _write_picks(tmp_path, {"dqn": {"lr": 3e-3, "n_steps": 3, "replay": True}})
+    jobs = plan_jobs("replay", "quick", 1, str(tmp_path))
+    trained = {job["label"]: job["train"] for job in jobs if job["kind"] == "train"}
+    assert {train["lr"] for train in trained.values()} == {3e-3}
+    assert {train["n_steps"] for train in trained.values()} == {3}
+    assert trained["no replay"]["replay"] is False  # the row's own field over the pick
+    smoke = [job for job in plan_jobs("replay", "smoke", 1, str(tmp_path))
+             if job["kind"] == "train"]  # smoke keeps the defaults
+    assert all("n_steps" not in job["train"] for job in smoke)
+
+
+def test_a_tuned_study_without_a_pick_for_its_algorithm_is_refused(tmp_path):
+    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}})
+    with pytest.raises(ValueError, match=r"needs the sweep's picks for \['ppo'"):
+        read_picks(str(tmp_path), "action-space", ["dqn", "ppo"])
+
+
+def test_the_sweeps_table_states_its_picks_and_writes_them_for_the_other_studies(tmp_path):
+    from marl_arm.bench.records import read_runs
+    from marl_arm.bench.report import regenerate
+
+    shutil.copytree(os.path.join(REPO, "results", "sweep"), tmp_path / "sweep",
+                    ignore=shutil.ignore_patterns("runs"))
+    (tmp_path / "sweep" / "picks.json").unlink(missing_ok=True)
+    regenerate(str(tmp_path / "sweep"))
+    written = json.loads((tmp_path / "sweep" / "picks.json").read_text())["picks"]
+    assert set(written) == set(GRID)
+    assert written == pick_configurations(group_rows(read_runs(str(tmp_path / "sweep"))), GRID)
+    note = (tmp_path / "sweep" / "table.md").read_text().splitlines()[-1]
+    assert note.startswith("Picks (") and all(f"{algo}: lr " in note for algo in GRID)
+    assert read_picks(str(tmp_path), "action-space", ["dqn"]) == {"dqn": written["dqn"]["fields"]}
