@@ -7,12 +7,13 @@ import torch
 from marl_arm.trainers import TrainConfig
 from marl_arm.trainers.faces import GROUP, make_env
 from marl_arm.trainers.mixing_loss import DoubleQMixerLoss
+from marl_arm.trainers.normalization import state_statistics
 
 
 def _agent(config: TrainConfig):
     """The algorithm of `config` and its probe env (the caller closes it)."""
     env = make_env(config.face, config.env, seed=0)
-    return config.algorithm_class(config, env, None), env
+    return config.algorithm_class(config, env, state_statistics(config)), env
 
 
 def _q_values(loss, params, tensordict) -> torch.Tensor:
@@ -66,3 +67,26 @@ def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(
     plain_max = reward + config.gamma * alive * target.max(-1).values.sum(-1)
     assert not torch.allclose(plain_max, expected)  # the test tells double Q from plain max
     assert torch.isfinite(loss(batch)["loss"])
+
+
+def test_the_qmix_mixer_reads_the_state_standardised(vdn_batch, tmp_path):
+    """Its hypernetworks see (state - mean) / std of the fixed statistics, as MAPPO's critic."""
+    from torchrl.modules.models.multiagent import QMixer
+
+    config, _, batch = vdn_batch
+    qmix = config.replace(algo="qmix", out=str(tmp_path))
+    qmix_agent, env = _agent(qmix)
+    mixer = qmix_agent.loss.mixer_network.module
+    mean, std = state_statistics(config)
+    plain = QMixer(state_shape=mean.shape, mixing_embed_dim=qmix.algorithm.mixing_embed_dim,
+                   n_agents=config.env.num_joints, device="cpu")
+    plain.load_state_dict({k: v for k, v in mixer.state_dict().items()
+                           if not k.startswith("standardize.")})
+    values, state = batch.get((GROUP, "chosen_action_value")), batch.get("state")
+    with torch.no_grad():
+        mixed = mixer(values, state)
+        torch.testing.assert_close(mixed, plain(values, (state - mean) / std))
+        assert not torch.allclose(mixed, plain(values, state))
+    with pytest.raises(ValueError, match="qmix's mixer reads state"):
+        qmix.algorithm_class(qmix, env, None)
+    env.close()

@@ -70,7 +70,7 @@ class Algorithm:
     needs_state: ClassVar[bool] = False
 
     def __init__(self, config: TrainConfig, env: EnvBase, state_stats: tuple | None):
-        self.config = config
+        self.config, self.state_stats = config, state_stats
         self.buffer: ReplayBuffer | None = None
 
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:

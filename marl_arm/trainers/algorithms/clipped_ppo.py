@@ -109,7 +109,7 @@ class ClippedPPO(Algorithm):
 
     def __init__(self, config, env: EnvBase, state_stats: tuple | None):
         super().__init__(config, env, state_stats)
-        self.keys, self.state_stats = EnvKeys.of(env), state_stats
+        self.keys = EnvKeys.of(env)
         self.proprio_stats = proprio_statistics(state_stats, config)
         joint = self.face == "joint"
         prefix = (GROUP,) if joint else ()
