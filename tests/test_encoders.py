@@ -127,3 +127,26 @@ def test_the_hidden_layer_head_is_one_relu_layer_between_features_and_outputs():
     assert isinstance(SingleNetwork("cnn", (32, 32, 3), 27).head, nn.Linear)
     joint = JointNetwork("cnn", (32, 32, 3), 3, 3, shared_image=True, hidden_head=True)
     assert joint(torch.zeros(2, 3, 32, 32, 3, dtype=torch.uint8)).shape == (2, 3, 3)
+
+
+@pytest.mark.parametrize("model", ["cnn", "drq"])
+def test_a_bfloat16_encoder_computes_in_bfloat16_and_gives_float32_features(model):
+    """Its float32 weights, run under autocast: features within bfloat16's rounding of the
+    float32 encoder's with the same weights, gradients float32."""
+    torch.manual_seed(0)
+    exact = make_encoder(model, (64, 64, 3))
+    fast = make_encoder(model, (64, 64, 3), precision="bfloat16")
+    fast.load_state_dict(exact.state_dict())
+    images = torch.randint(0, 256, (2, 5, 64, 64, 3), dtype=torch.uint8)
+    reference, features = exact(images), fast(images)
+    assert features.dtype == torch.float32 and features.shape == reference.shape
+    assert not torch.equal(features, reference)  # it did round
+    torch.testing.assert_close(features, reference, atol=0.05 * reference.abs().max().item(),
+                               rtol=0.05)
+    features.sum().backward()
+    assert all(p.grad.dtype == torch.float32 for p in fast.parameters())
+
+
+def test_precision_is_checked_by_name():
+    with pytest.raises(ValueError, match=r"precision must be one of \('float32', 'bfloat16'\)"):
+        TrainConfig.from_options(obs_type="pixels", model="cnn", precision="float16")

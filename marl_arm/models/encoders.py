@@ -12,6 +12,7 @@ from torch import nn
 
 ENCODERS = ("mlp", "cnn", "drq", "keypoints", "resnet18", "resnet34", "resnet50")
 IMAGE_ENCODERS = ENCODERS[1:]
+PRECISIONS = ("float32", "bfloat16")  # the arithmetic of an image encoder's body
 CNN_MIN_IMAGE_SIZE = 21  # the smallest image the small CNN's 5/5/3 stride-2 convolutions fit
 DRQ_FEATURES = 50  # DrQ's feature_dim
 KEYPOINTS = 32  # feature maps the keypoint encoder reduces to one (x, y) point each
@@ -19,18 +20,29 @@ KEYPOINT_HIDDEN = 256
 
 
 class _FlattenBatch(nn.Module):
-    """Apply `body` to inputs with any number of leading batch dimensions."""
+    """Apply `body` to inputs with any number of leading batch dimensions.
 
-    def __init__(self, body: nn.Module, event_dims: int, features: int, image: bool):
+    With `bfloat16`, an image body runs under bfloat16 autocast (its convolutions and linear
+    layers in bfloat16, its weights and gradients float32) and returns float32 features, so
+    the heads, the values and the losses stay float32.
+    """
+
+    def __init__(self, body: nn.Module, event_dims: int, features: int, image: bool,
+                 bfloat16: bool = False):
         super().__init__()
         self.body, self.event_dims, self.features, self.image = body, event_dims, features, image
+        self.bfloat16 = bfloat16
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         batch = x.shape[:x.dim() - self.event_dims]
         x = x.reshape(-1, *x.shape[x.dim() - self.event_dims:])
-        if self.image:
-            x = x.permute(0, 3, 1, 2).float().div(255.0)
-        return self.body(x).reshape(*batch, self.features)
+        if not self.image:
+            return self.body(x).reshape(*batch, self.features)
+        # (the permuted image is channels-last in memory, the layout oneDNN convolutions prefer)
+        x = x.permute(0, 3, 1, 2).float().div(255.0)
+        with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bfloat16):
+            features = self.body(x)
+        return features.float().reshape(*batch, self.features)
 
 
 class Standardize(nn.Module):
@@ -130,14 +142,17 @@ def _group_norm(channels: int) -> nn.GroupNorm:
 
 
 def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
-                 input_stats: tuple | None = None) -> _FlattenBatch:
+                 input_stats: tuple | None = None, precision: str = "float32") -> _FlattenBatch:
     """The encoder `name` for observations of shape `obs_shape`; `.features` is its output size.
 
     `input_stats`, a (mean, std) pair of shape `obs_shape`, standardises state vectors first:
-    the state mixes radians with centimetre-scale offsets that decide a grasp.
+    the state mixes radians with centimetre-scale offsets that decide a grasp. `precision`
+    (`PRECISIONS`) is the arithmetic of an image encoder's body; an MLP is always float32.
     """
     if name not in ENCODERS:
         raise ValueError(f"model must be one of {ENCODERS}, got {name!r}")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     is_image = len(obs_shape) == 3
     if is_image != (name in IMAGE_ENCODERS):
         kind = "an image" if is_image else "a state vector"
@@ -153,7 +168,7 @@ def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
         body, features = _keypoints(obs_shape[0])
     else:
         body, features = _resnet(name)
-    return _FlattenBatch(body, 3, features, image=True)
+    return _FlattenBatch(body, 3, features, image=True, bfloat16=precision == "bfloat16")
 
 
 def parameter_count(module: nn.Module) -> int:

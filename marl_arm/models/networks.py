@@ -59,9 +59,10 @@ class SingleNetwork(nn.Module):
 
     def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int,
                  input_stats: tuple | None = None, proprio_stats: tuple | None = None,
-                 hidden_head: bool = False):
+                 hidden_head: bool = False, precision: str = "float32"):
         super().__init__()
-        self.encoder = make_encoder(model, obs_shape, input_stats=input_stats)
+        self.encoder = make_encoder(model, obs_shape, input_stats=input_stats,
+                                    precision=precision)
         self.head = _head(self.encoder.features, outputs, proprio_stats, hidden_head)
 
     def forward(self, observation: torch.Tensor,
@@ -82,18 +83,20 @@ class JointNetwork(nn.Module):
         input_stats: (mean, std) of one agent's state observation, to standardise it.
         proprio_stats: (mean, std) of the proprioception, for a network that reads it.
         hidden_head: a hidden layer in each head (always, with `proprio_stats`).
+        precision: the image encoder's arithmetic (`encoders.PRECISIONS`).
     """
 
     def __init__(self, model: str, obs_shape: tuple[int, ...], outputs: int, n_agents: int,
                  share_params: bool = True, shared_image: bool = False,
                  input_stats: tuple | None = None, proprio_stats: tuple | None = None,
-                 hidden_head: bool = False):
+                 hidden_head: bool = False, precision: str = "float32"):
         super().__init__()
         self.n_agents, self.share_params = n_agents, share_params
         self.is_image = len(obs_shape) == 3
         self.shared_image = shared_image and self.is_image
         copies = 1 if share_params else n_agents
-        self.encoders = nn.ModuleList(make_encoder(model, obs_shape, input_stats=input_stats)
+        self.encoders = nn.ModuleList(make_encoder(model, obs_shape, input_stats=input_stats,
+                                                   precision=precision)
                                       for _ in range(copies))
         extra = n_agents if (share_params and self.is_image) else 0
         self.heads = nn.ModuleList(_head(self.encoders[0].features + extra, outputs,

@@ -15,7 +15,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from marl_arm.envs.config import ArmGraspConfig
-from marl_arm.models.encoders import CNN_MIN_IMAGE_SIZE, ENCODERS, IMAGE_ENCODERS
+from marl_arm.models.encoders import CNN_MIN_IMAGE_SIZE, ENCODERS, IMAGE_ENCODERS, PRECISIONS
 from marl_arm.models.networks import HEADS
 from marl_arm.trainers.algorithms import ALGORITHMS, get_algorithm
 from marl_arm.trainers.algorithms.base import (
@@ -46,6 +46,10 @@ class TrainConfig:
     head: str = option("linear", "the output head over the encoder's features: linear, or "
                                  "mlp (one hidden layer of 256 ReLU units; pixels_proprio "
                                  "always has it)")
+    precision: str = option("float32", "the image encoder's arithmetic: float32, or bfloat16 "
+                                       "(its convolutions under bfloat16 autocast; weights, "
+                                       "heads and losses stay float32; fast on CPUs with AMX "
+                                       "or AVX-512 BF16, slow on others)")
     frames: int = option(60_000, "environment steps to train for")
     frames_per_batch: int = option(200, "steps collected between updates")
     seed: int = option(0, "seed of training (episodes, networks, sampling)")
@@ -85,6 +89,8 @@ class TrainConfig:
             raise ValueError(f"model must be one of {ENCODERS}, got {self.model!r}")
         if self.head not in HEADS:
             raise ValueError(f"head must be one of {HEADS}, got {self.head!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.env.sees_image != (self.model in IMAGE_ENCODERS):
             raise ValueError(f"model {self.model!r} does not fit obs_type {self.env.obs_type!r}: "
                              f"use mlp for state, one of {IMAGE_ENCODERS} for pixels")

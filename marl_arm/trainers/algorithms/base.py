@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 from tensordict import TensorDictBase
 
+from marl_arm.models import JointNetwork, SingleNetwork
+
 if TYPE_CHECKING:
     from torchrl.data import ReplayBuffer
     from torchrl.envs import EnvBase
@@ -107,3 +109,16 @@ def check_non_negative_int(name: str, value) -> None:
     """Refuse anything but an int >= 0, naming `name`."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
+
+
+def face_network(config: TrainConfig, face: str, obs_shape: tuple[int, ...], outputs: int,
+                 input_stats: tuple | None, proprio_stats: tuple | None) -> torch.nn.Module:
+    """The network of `config` on `face` with `outputs` per agent: (..., outputs) for the whole
+    arm, (..., m, outputs) for the joint face, whose `obs_shape` is one agent's (the agents'
+    images are the same camera's, so it encodes one)."""
+    options = dict(input_stats=input_stats, proprio_stats=proprio_stats,
+                   hidden_head=config.head == "mlp", precision=config.precision)
+    if face == "joint":
+        return JointNetwork(config.model, obs_shape, outputs, config.env.num_joints,
+                            config.algorithm.share_params, shared_image=True, **options)
+    return SingleNetwork(config.model, obs_shape, outputs, **options)

@@ -17,13 +17,13 @@ from torchrl.envs import EnvBase
 from torchrl.modules import ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
     check_non_negative_int,
     check_positive_int,
     check_unit_interval,
+    face_network,
     option,
 )
 from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
@@ -137,14 +137,8 @@ class ClippedPPO(Algorithm):
 
     def network(self, env: EnvBase, outputs: int, input_stats) -> nn.Module:
         """The face's network with `outputs` per agent: (..., outputs) or (..., m, outputs)."""
-        config, obs_shape = self.config, self.agent_observation_shape(env)
-        hidden_head = config.head == "mlp"
-        if self.face == "joint":
-            return JointNetwork(config.model, obs_shape, outputs, config.env.num_joints,
-                                config.algorithm.share_params, True, input_stats,
-                                self.proprio_stats, hidden_head)
-        return SingleNetwork(config.model, obs_shape, outputs, input_stats, self.proprio_stats,
-                             hidden_head)
+        return face_network(self.config, self.face, self.agent_observation_shape(env), outputs,
+                            input_stats, self.proprio_stats)
 
     def _make_actor(self, env: EnvBase, input_stats) -> ProbabilisticActor:
         joint, m = self.face == "joint", self.config.env.num_joints

@@ -24,13 +24,13 @@ from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import HardUpdate, SoftUpdate, ValueEstimators
 
 from marl_arm.envs.observations import PROPRIO_SIZE, state_size
-from marl_arm.models import JointNetwork, SingleNetwork
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
     check_non_negative_int,
     check_positive_int,
     check_unit_interval,
+    face_network,
     option,
 )
 from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
@@ -139,14 +139,9 @@ class QLearning(Algorithm):
         proprio_stats = proprio_statistics(state_stats, config)
         n_actions = env.full_action_spec_unbatched[self.keys.action].space.n
         obs_shape = tuple(env.observation_spec_unbatched[self.keys.observation].shape)
-        hidden_head = config.head == "mlp"
         if self.face == "joint":
-            return JointNetwork(config.model, obs_shape[1:], n_actions, config.env.num_joints,
-                                config.algorithm.share_params, shared_image=True,
-                                input_stats=input_stats, proprio_stats=proprio_stats,
-                                hidden_head=hidden_head)
-        return SingleNetwork(config.model, obs_shape, n_actions, input_stats, proprio_stats,
-                             hidden_head)
+            obs_shape = obs_shape[1:]  # one agent's
+        return face_network(config, self.face, obs_shape, n_actions, input_stats, proprio_stats)
 
     @property
     def loss_function(self) -> str:
