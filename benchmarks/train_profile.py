@@ -71,7 +71,7 @@ def patched(owner, name: str, replacement):
 
 
 def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str,
-            obs_type: str = "state") -> dict:
+            obs_type: str = "state", precision: str = "float32") -> dict:
     """Train `algo` for `frames` frames with the seams timed; the split in seconds. Imports the
     `marl_arm` first on `sys.path` (this tree's, or a baseline's)."""
     import marl_arm.trainers.trainer as trainer_module
@@ -83,6 +83,8 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, ou
                    torch_threads=torch_threads, out=out)
     if obs_type == "pixels":  # the small CNN on the 64x64 image
         options.update(obs_type="pixels", model="cnn")
+    if precision != "float32":  # an older baseline tree may not have the option
+        options["precision"] = precision
     if num_envs is not None:
         options["num_envs"] = num_envs
     config = TrainConfig.from_options(**options)
@@ -107,7 +109,7 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, ou
         trainer.run()
         total = time.perf_counter() - start
     timers.seconds["rest"] = total - sum(timers.seconds.values())
-    return {"algo": algo, "num_envs": getattr(config, "num_envs", 1),
+    return {"algo": algo, "num_envs": getattr(config, "num_envs", 1), "precision": precision,
             "frames": trainer.counters["frames"],
             "updates": trainer.counters["updates"], "total_s": round(total, 2),
             "seconds": {k: round(v, 3) for k, v in timers.seconds.items()}}
@@ -130,27 +132,43 @@ def markdown(record: dict) -> str:
              "default update ratio: "
              "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
              "epochs of 128-frame minibatches per 200 frames for PPO):", "",
-             "| code | algo | envs | frames/s | " + " | ".join(PARTS)
-             + " | env share (no eval) | frames/s vs baseline |",
-             "|---" * (len(PARTS) + 6) + "|"]
-    baseline = {row["algo"]: row for row in record["rows"] if row["code"] != "this"}
+             "| code | algo | envs | precision | frames/s | " + " | ".join(PARTS)
+             + " | env share (no eval) | frames/s vs reference |",
+             "|---" * (len(PARTS) + 7) + "|"]
     for row in record["rows"]:
         per_frame = [1000 * row["seconds"][p] / row["frames"] for p in PARTS]
         fps = row["frames"] / row["total_s"]
-        before = baseline.get(row["algo"]) if row["code"] == "this" else None
+        before = _reference(row, record["rows"])
         ratio = f"{fps / (before['frames'] / before['total_s']):.2f}x" if before else ""
-        lines.append(f"| {row['code']} | {row['algo']} | {row['num_envs']} | {fps:.1f} | "
+        lines.append(f"| {row['code']} | {row['algo']} | {row['num_envs']} | "
+                     f"{row.get('precision', 'float32')} | {fps:.1f} | "
                      + " | ".join(f"{v:.2f}" for v in per_frame)
                      + f" | {env_share(row):.0%} | {ratio} |")
+    lines += ["", "frames/s vs reference: this code's row over the baseline tree's row of the "
+                  "same algorithm, or a bfloat16 row over the float32 row of the same algorithm "
+                  "and envs."]
     return "\n".join(lines) + "\n"
 
 
+def _reference(row: dict, rows: list[dict]) -> dict | None:
+    """The row `row` is compared with: the baseline tree's of its algorithm for a float32 row of
+    this code, the float32 row of its algorithm and envs for a bfloat16 one; None otherwise."""
+    if row["code"] != "this":
+        return None
+    if row.get("precision", "float32") != "float32":
+        return next((r for r in rows if r["code"] == "this" and r["algo"] == row["algo"]
+                     and r["num_envs"] == row["num_envs"]
+                     and r.get("precision", "float32") == "float32"), None)
+    return next((r for r in rows if r["code"] != "this" and r["algo"] == row["algo"]), None)
+
+
 def _profile_in_a_process(code_root: str, algo: str, frames: int, torch_threads: int,
-                          num_envs: int | None, obs_type: str) -> dict:
+                          num_envs: int | None, obs_type: str,
+                          precision: str = "float32") -> dict:
     """`profile` in a fresh process importing the `marl_arm` of `code_root`."""
     command = [sys.executable, os.path.abspath(__file__), "--one", algo, "--frames", str(frames),
                "--torch-threads", str(torch_threads), "--code-root", code_root,
-               "--obs-type", obs_type]
+               "--obs-type", obs_type, "--precisions", precision]
     if num_envs is not None:
         command += ["--num-envs", str(num_envs)]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -175,6 +193,10 @@ def main() -> None:
                         help="a checkout of another commit to profile after each row")
     parser.add_argument("--obs-type", choices=("state", "pixels"), default="state",
                         help="state (the MLP) or pixels (the small CNN, 64x64)")
+    parser.add_argument("--precisions", nargs="+", choices=("float32", "bfloat16"),
+                        default=["float32"],
+                        help="the image encoder's precision option, each algorithm once per "
+                             "value (pixels)")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="the runs' torch_threads option (0: torch's default)")
@@ -187,7 +209,7 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as scratch:
             row = profile(args.one, args.frames, args.torch_threads,
                           args.num_envs[0] if args.num_envs else None,
-                          os.path.join(scratch, "run"), args.obs_type)
+                          os.path.join(scratch, "run"), args.obs_type, args.precisions[0])
         print(json.dumps({**row, "obs_type": args.obs_type}))
         return
     sys.path.insert(0, ROOT)
@@ -197,10 +219,11 @@ def main() -> None:
     rows = []
     for algo in args.algos:
         for num_envs in args.num_envs or [None]:
-            row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads, num_envs,
-                                        args.obs_type)
-            rows.append({"code": "this", **row})
-            print(rows[-1], flush=True)
+            for precision in args.precisions:
+                row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads,
+                                            num_envs, args.obs_type, precision)
+                rows.append({"code": "this", **row})
+                print(rows[-1], flush=True)
         if args.baseline_tree:
             tree = os.path.abspath(args.baseline_tree)
             row = _profile_in_a_process(tree, algo, args.frames, args.torch_threads, None,
