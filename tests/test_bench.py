@@ -80,7 +80,7 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     assert all(len(row) == len(cells[0]) for row in cells)
     markdown = (study_dir / "table.md").read_text()
     assert markdown.count("\n| ") == len(cells)  # the header row and one line per table row
-    for plot in ("learning_curves.png", "success.png"):
+    for plot, _ in STUDIES[study].plots:  # the default plots and the study's own
         assert (study_dir / "plots" / plot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     meta = json.loads((study_dir / "meta.json").read_text())
     assert meta["profile"] == "smoke" and meta["seeds"] == [0]

@@ -1,4 +1,6 @@
-"""The study plots: learning curves (mean over seeds with a 95% bootstrap band) and the table chart.
+"""The study plots: learning curves (mean over seeds with a 95% bootstrap band), the table chart,
+success and convergence against a numeric column (`lines_against`), and the rows' intervals
+beside their probabilities of improvement (`improvement_chart`).
 
 Every figure is drawn from `runs.jsonl` rows (through `tables.group_rows`) and written atomically;
 each has the signature `draw(groups, table, title, path) -> path` that a study's `plots` name.
@@ -6,11 +8,14 @@ each has the signature `draw(groups, table, title, path) -> path` that a study's
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
-from marl_arm.bench.stats import mean_band
-from marl_arm.bench.tables import CONVERGED_SUCCESS, RowGroup, Table
+from marl_arm.bench.stats import improvement_matrix, mean_band
+from marl_arm.bench.tables import CONVERGED_SUCCESS, RowGroup, Table, median
+
+SCRIPTED = "scripted"  # the baseline drawn as the reference: the best hand-written controller
 
 
 def _pyplot():
@@ -97,3 +102,183 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str) -> 
     result = _save(figure, path)
     plt.close(figure)
     return result
+
+
+@dataclass(frozen=True)
+class Line:
+    """One line of a `lines_against` figure: a series' learned rows in increasing x.
+
+    Attributes:
+        x: shape (points,), the rows' values of the x column.
+        success: shape (points, 3), final held-out success (IQM over seeds, low, high).
+        frames_to: shape (points,), median frames to `CONVERGED_SUCCESS` over the seeds that
+            reached it; NaN where none did.
+        reached: shape (points,), how many seeds reached it.
+        seeds: shape (points,), how many seeds were run.
+    """
+
+    x: np.ndarray
+    success: np.ndarray
+    frames_to: np.ndarray
+    reached: np.ndarray
+    seeds: np.ndarray
+
+
+def lines(groups: list[RowGroup], x_column: str, series_column: str) -> dict[str, Line]:
+    """Line name -> `Line`: the learned rows that have both columns, one line per value of
+    `series_column` and learner, named "value (algo)"; split by learner too because two
+    learners of one scheme at one x (the paper profiles) would otherwise make one zigzag."""
+    members: dict = {}
+    for group in groups:
+        if group.kind == "learned" and {x_column, series_column} <= set(group.columns):
+            name = f"{group.columns[series_column]} ({group.finals[0]['algo']})"
+            members.setdefault(name, []).append((float(group.columns[x_column]), group))
+    result = {}
+    for name, points in members.items():
+        points.sort(key=lambda point: point[0])
+        converged = [np.array(g.converged("frames"), dtype=float) for _, g in points]
+        result[name] = Line(x=np.array([x for x, _ in points]),
+                            success=np.array([g.success() for _, g in points]),
+                            frames_to=np.array([median(c) for c in converged]),
+                            reached=np.array([int(np.isfinite(c).sum()) for c in converged]),
+                            seeds=np.array([c.size for c in converged]))
+    return result
+
+
+def _scripted(groups: list[RowGroup]) -> list[RowGroup]:
+    """The scripted baseline's rows, one per distinct env config of the study."""
+    return [g for g in groups if g.kind == "baseline" and g.label == SCRIPTED]
+
+
+def _draw_scripted(axis, groups: list[RowGroup], x_column: str) -> None:
+    """The scripted baseline's success rate on `axis`: a dashed grey line over x where the
+    study measured it at several x values (one set of baselines per value), else a level."""
+    scripted = _scripted(groups)
+    style = dict(color="0.45", linestyle="--", linewidth=1.2, label=f"{SCRIPTED} baseline")
+    at = sorted((float(g.columns[x_column]), g.success()[0]) for g in scripted
+                if x_column in g.columns)
+    if len(at) > 1:
+        axis.plot(*zip(*at), marker="s", markersize=3, **style)
+    elif scripted:
+        axis.axhline(scripted[0].success()[0], **style)
+
+
+def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool = False):
+    """A `draw(groups, table, title, path)` of two panels against the numeric column
+    `x_column`, one line per value of `series_column` (and learner): (a) final held-out
+    success, IQM over seeds with its 95% band, and the scripted baseline; (b) frames to
+    `CONVERGED_SUCCESS`, median over the seeds that reached it, each point marked with how
+    many did, and a cross above the training budget where none did."""
+    def draw(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
+        plt = _pyplot()
+        figure, (by_success, by_frames) = plt.subplots(1, 2, figsize=(11, 4.4), sharex=True)
+        found = lines(groups, x_column, series_column)
+        budget = max((r["frames"] for g in groups if g.kind == "learned" for r in g.finals),
+                     default=0)
+        colours = plt.get_cmap("tab10")
+        for k, (name, line) in enumerate(found.items()):
+            colour = colours(k % 10)
+            by_success.plot(line.x, line.success[:, 0], marker="o", color=colour, label=name)
+            by_success.fill_between(line.x, line.success[:, 1], line.success[:, 2],
+                                    color=colour, alpha=0.18, linewidth=0)
+            _draw_frames(by_frames, line, colour, budget * (1.05 + 0.05 * k))
+        _draw_scripted(by_success, groups, x_column)
+        by_success.axhline(CONVERGED_SUCCESS, color="grey", linestyle=":", linewidth=1,
+                           label=f"{CONVERGED_SUCCESS:.0%} (converged)")
+        by_success.set_ylim(-0.02, 1.02)
+        by_success.set_ylabel("final held-out success rate")
+        by_success.set_title("(a) success: IQM over seeds, 95% band", fontsize=9)
+        by_success.legend(fontsize=7, loc="best")
+        by_frames.axhline(budget, color="grey", linestyle=":", linewidth=1)
+        by_frames.text(0.01, budget, "training budget", transform=by_frames.get_yaxis_transform(),
+                       fontsize=7, color="grey", va="top")
+        by_frames.set_ylim(0, budget * (1.1 + 0.05 * len(found)))
+        by_frames.set_ylabel(f"frames to {CONVERGED_SUCCESS:.0%} success")
+        by_frames.set_title(f"(b) frames to {CONVERGED_SUCCESS:.0%}: median over the seeds that "
+                            f"did (seeds that did / run);\n× above the budget: no seed did",
+                            fontsize=9)
+        xs = sorted({x for line in found.values() for x in line.x})
+        for axis in (by_success, by_frames):
+            if log_x:
+                axis.set_xscale("log")
+                axis.minorticks_off()  # the ticks are the measured values, labelled below
+            axis.set_xticks(xs, [f"{x:g}" for x in xs])
+            axis.set_xlabel(x_label)
+            axis.grid(alpha=0.3)
+        figure.suptitle(title)
+        figure.tight_layout()
+        result = _save(figure, path)
+        plt.close(figure)
+        return result
+    return draw
+
+
+def _draw_frames(axis, line: Line, colour, never_y: float) -> None:
+    """Panel (b) of `lines_against` for one line: the medians, each labelled "reached/seeds",
+    and a cross at height `never_y` (above the budget) for each x at which no seed converged."""
+    axis.plot(line.x, line.frames_to, marker="o", color=colour)
+    for x, frames, reached, seeds in zip(line.x, line.frames_to, line.reached, line.seeds):
+        if np.isnan(frames):
+            axis.plot(x, never_y, marker="x", color=colour, linestyle="none")
+        else:
+            axis.annotate(f"{reached}/{seeds}", (x, frames), textcoords="offset points",
+                          xytext=(4, 4), fontsize=7, color=colour)
+
+
+def improvement_chart(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
+    """Left: each learned row's final success, IQM over seeds with its 95% interval, beside the
+    scripted baseline. Right: P(row > column) for every pair of learned rows, with its 95%
+    interval; bold where the interval excludes 0.5 (a verdict would call the pair separable)."""
+    plt = _pyplot()
+    learned = [g for g in groups if g.kind == "learned"]
+    labels = [g.label for g in learned]
+    points, low, high = improvement_matrix([g.values("success_rate") for g in learned])
+    size = len(learned)
+    figure, (intervals, matrix) = plt.subplots(
+        1, 2, figsize=(5 + 1.4 * size, 1.8 + 0.55 * size),
+        gridspec_kw={"width_ratios": [1, 1.6]})
+    _draw_intervals(intervals, learned, _scripted(groups), plt.get_cmap("tab10"))
+    # auto aspect: cells wider than tall, room for "0.64 [0.20, 0.96]" on two lines
+    image = matrix.imshow(points, cmap="RdBu", vmin=0, vmax=1, aspect="auto")
+    for i in range(size):
+        for j in range(size):
+            if i == j:
+                continue
+            separable = low[i, j] > 0.5 or high[i, j] < 0.5
+            dark = abs(points[i, j] - 0.5) > 0.3  # white text where the colour is deep
+            matrix.text(j, i, f"{points[i, j]:.2f}\n[{low[i, j]:.2f}, {high[i, j]:.2f}]",
+                        ha="center", va="center", fontsize=6.5,
+                        fontweight="bold" if separable else "normal",
+                        color="white" if dark else "black")
+    matrix.set_xticks(range(size), labels, fontsize=8, rotation=30, ha="right")
+    matrix.set_yticks(range(size), labels, fontsize=8)
+    matrix.set_xlabel("Y (column)")
+    matrix.set_ylabel("X (row)")
+    matrix.set_title("P(X > Y) on final success, 95% interval\n(bold: interval excludes 0.5)",
+                     fontsize=9)
+    figure.colorbar(image, ax=matrix, fraction=0.046, pad=0.04)
+    figure.suptitle(title)
+    figure.tight_layout()
+    result = _save(figure, path)
+    plt.close(figure)
+    return result
+
+
+def _draw_intervals(axis, learned: list[RowGroup], scripted: list[RowGroup], colours) -> None:
+    """rliable-style interval plot on `axis`: one bar per learned row spanning its 95%
+    interval, a tick at its IQM, top to bottom in table order; the first scripted baseline
+    row's rate dashed."""
+    positions = np.arange(len(learned))[::-1]
+    for k, (position, group) in enumerate(zip(positions, learned)):
+        rate, low, high = group.success()
+        axis.barh(position, high - low, left=low, height=0.6, color=colours(k % 10), alpha=0.45)
+        axis.plot([rate, rate], [position - 0.3, position + 0.3], color="black", linewidth=1.5)
+        axis.text(high + 0.015, position, f"{rate:.2f}", va="center", fontsize=7)
+    if scripted:
+        axis.axvline(scripted[0].success()[0], color="0.45", linestyle="--", linewidth=1.2,
+                     label=f"{SCRIPTED} baseline")
+        axis.legend(fontsize=7, loc="lower left")
+    axis.set_yticks(positions, [g.label for g in learned], fontsize=8)
+    axis.set_xlim(0, 1.1)  # room for the value right of an interval that ends at 1
+    axis.set_xlabel("final held-out success (IQM over seeds, 95% interval)")
+    axis.grid(axis="x", alpha=0.3)

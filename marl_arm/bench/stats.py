@@ -60,38 +60,62 @@ def iqm_interval(scores, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
     return float(points["row"][0]), float(low), float(high)
 
 
+def _two_sample_interval(name: str, statistic, scores_x, scores_y, reps: int, seed: int
+                         ) -> tuple[float, float, float]:
+    """(statistic(X, Y), low, high) with a bootstrap 95% interval resampling X's and Y's runs
+    independently.
+
+    Args:
+        name: the public function's name, for the error raised when a side has no finite score.
+        statistic: `statistic(x, y) -> float` of two (runs, 1) score matrices.
+        scores_x, scores_y: 1-D run scores; their lengths may differ; NaNs are dropped.
+    """
+    x, y = _finite(scores_x), _finite(scores_y)
+    if not x.size or not y.size:
+        raise ValueError(f"{name} needs finite scores on both sides, got {x.size} and {y.size}")
+    with _seeded(seed):
+        points, intervals = library.get_interval_estimates(
+            {"pair": [x, y]}, lambda a, b: np.array([statistic(a, b)]), reps=reps,
+            confidence_interval_size=CONFIDENCE)
+    low, high = intervals["pair"][:, 0]
+    return float(points["pair"][0]), float(low), float(high)
+
+
 def probability_of_improvement(scores_x, scores_y, reps: int = BOOTSTRAP_REPS,
                                seed: int = BOOTSTRAP_SEED) -> tuple[float, float, float]:
     """(P(X > Y), low, high): the chance that a run of X scores above a run of Y (ties count
     half; Mann-Whitney U over all pairs), with a bootstrap 95% interval resampling X's and Y's
     runs independently. `scores_x` and `scores_y` are 1-D; their lengths may differ."""
-    x, y = _finite(scores_x), _finite(scores_y)
-    if not x.size or not y.size:
-        raise ValueError(f"probability_of_improvement needs finite scores on both sides, got "
-                         f"{x.size} and {y.size}")
-    with _seeded(seed):
-        points, intervals = library.get_interval_estimates(
-            {"x>y": [x, y]}, lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
-            reps=reps, confidence_interval_size=CONFIDENCE)
-    low, high = intervals["x>y"][:, 0]
-    return float(points["x>y"][0]), float(low), float(high)
+    return _two_sample_interval("probability_of_improvement", metrics.probability_of_improvement,
+                                scores_x, scores_y, reps, seed)
 
 
 def iqm_difference(scores_x, scores_y, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
                    ) -> tuple[float, float, float]:
     """(IQM(X) - IQM(Y), low, high) with a bootstrap 95% interval resampling X's and Y's runs
     independently; the same inputs as `probability_of_improvement`."""
-    x, y = _finite(scores_x), _finite(scores_y)
-    if not x.size or not y.size:
-        raise ValueError(f"iqm_difference needs finite scores on both sides, got {x.size} and "
-                         f"{y.size}")
-    with _seeded(seed):
-        points, intervals = library.get_interval_estimates(
-            {"x-y": [x, y]},
-            lambda a, b: np.array([metrics.aggregate_iqm(a) - metrics.aggregate_iqm(b)]),
-            reps=reps, confidence_interval_size=CONFIDENCE)
-    low, high = intervals["x-y"][:, 0]
-    return float(points["x-y"][0]), float(low), float(high)
+    return _two_sample_interval(
+        "iqm_difference", lambda a, b: metrics.aggregate_iqm(a) - metrics.aggregate_iqm(b),
+        scores_x, scores_y, reps, seed)
+
+
+def improvement_matrix(scores: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P(row i > row j) with its bootstrap 95% interval for every ordered pair of rows.
+
+    Args:
+        scores: k 1-D run scores, one per row (each with a finite score).
+    Returns:
+        (points, low, high), each shape (k, k); the diagonal is NaN. Only i < j is bootstrapped:
+        P(Y > X) = 1 - P(X > Y) in every bootstrap sample too (ties count half), so the lower
+        triangle is the upper one mirrored, at half the cost.
+    """
+    k = len(scores)
+    points, low, high = (np.full((k, k), np.nan) for _ in range(3))
+    for i in range(k):
+        for j in range(i + 1, k):
+            points[i, j], low[i, j], high[i, j] = probability_of_improvement(scores[i], scores[j])
+            points[j, i], low[j, i], high[j, i] = 1 - points[i, j], 1 - high[i, j], 1 - low[i, j]
+    return points, low, high
 
 
 def performance_profile(score_dict: dict, thresholds, reps: int = BOOTSTRAP_REPS,

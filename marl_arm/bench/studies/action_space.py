@@ -5,9 +5,13 @@ joint-as-agent learners (iql, vdn, qmix, ippo, mappo), every row the same frame 
 
 The `demo` profile is the README's first command: dqn, ppo and iql at the learning rate the
 sweep found best, for a budget at which each learns the cube (one seed; `make demo`).
+
+Beside the default plots, `improvement.png` sets each row's success interval beside the
+probability that one row's runs beat another's, for every pair of rows.
 """
 from __future__ import annotations
 
+from marl_arm.bench.plots import improvement_chart
 from marl_arm.bench.studies._shared import (
     ACTION_SPACE_ALGOS,
     STATE,
@@ -16,7 +20,7 @@ from marl_arm.bench.studies._shared import (
     scheme,
     state_budgets,
 )
-from marl_arm.bench.study import Budget, RunSpec, Study
+from marl_arm.bench.study import Budget, RunSpec, Study, _default_plots
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, paper
 from marl_arm.bench.verdicts import Finding, verdict_note
 
@@ -53,4 +57,5 @@ STUDY = Study(
     budgets=_budgets(), rows=_rows, notes=(verdict_note(*FINDINGS),),
     columns=(ROW, ("scheme", column("scheme")), ("action space", column("action_space")),
              SUCCESS, STEPS, TRAIN_MIN, FRAMES_TO, SEEDS, ("paper steps", paper("steps")),
-             ("paper training (h)", paper("training_h"))))
+             ("paper training (h)", paper("training_h"))),
+    plots=(*_default_plots(), ("improvement.png", improvement_chart)))

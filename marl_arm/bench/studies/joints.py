@@ -1,9 +1,13 @@
 """`joints` (beyond the paper): dqn on the single space and vdn with one agent per joint for
-m = 2..7 joints, where the single space grows as n**m; baselines per joint count."""
+m = 2..7 joints, where the single space grows as n**m; baselines per joint count.
+
+Beside the default plots, `joints.png` draws success and frames to 80% against m, one line per
+scheme and learner."""
 from __future__ import annotations
 
+from marl_arm.bench.plots import lines_against
 from marl_arm.bench.studies._shared import STATE, action_space_name, scheme, state_budgets
-from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.study import RunSpec, Study, _default_plots
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, learned
 from marl_arm.bench.verdicts import Finding, verdict_note
 
@@ -27,4 +31,6 @@ STUDY = Study(
              ("action space", column("action_space")),
              ("parameters (M)", learned("parameters", 1e6, 3)),
              ("memory (MB)", learned("megabytes", 1, 2)), SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN,
-             SEEDS))
+             SEEDS),
+    plots=(*_default_plots(),
+           ("joints.png", lines_against("joints", "scheme", "number of joints (m)"))))
