@@ -376,3 +376,23 @@ def test_a_forked_child_does_not_keep_a_killed_holders_claim(tmp_path):
         claim(tmp_path).release()  # ... and the directory is free
     finally:
         os.kill(child, 9)
+
+
+def test_a_study_refuses_a_run_directory_trained_with_another_config(tmp_path):
+    """Its result would otherwise stand for a row it was not trained as."""
+    from marl_arm.bench.jobs import config_differences
+
+    job = next(j for j in plan_jobs("replay", "smoke", 1, str(tmp_path)) if j["kind"] == "train")
+    os.makedirs(job["run_dir"])
+    config = TrainConfig.from_options(**job["train"], out=job["run_dir"]).to_dict()
+    older = {k: v for k, v in config.items() if k != "precision"}  # written before the field
+    with open(os.path.join(job["run_dir"], "config.json"), "w") as stream:
+        json.dump(older, stream)
+    assert config_differences(job) == []
+    with open(os.path.join(job["run_dir"], "config.json"), "w") as stream:
+        json.dump({**older, "lr": 0.5, "precision": "bfloat16"}, stream)
+    assert sorted(config_differences(job)) == ["lr: 0.5 there, 0.0003 here",
+                                               "precision: 'bfloat16' there, 'float32' here"]
+    with pytest.raises(ValueError, match="was trained with another config than row"):
+        run_study("replay", BenchOptions(study="replay", profile="smoke", out=str(tmp_path)),
+                  "test")

@@ -22,6 +22,36 @@ def is_finished(job: dict) -> bool:
     return os.path.exists(result_path(job))
 
 
+def config_differences(job: dict) -> list[str]:
+    """How the config a training job's directory was trained with (its `config.json`) differs
+    from the job's: `["lr: 0.0003 there, 0.001 here", ...]`, empty when it has none yet or the
+    same. A field the stored config lacks was added to the code after it, and counts at its
+    default (the behaviour before it existed)."""
+    path = os.path.join(job["run_dir"], "config.json")
+    if job["kind"] != "train" or not os.path.exists(path):
+        return []
+    from marl_arm.trainers import TrainConfig
+
+    with open(path) as stream:
+        stored = TrainConfig.from_dict(json.load(stream)).to_dict()
+    stored = json.loads(json.dumps(stored))
+    wanted = json.loads(json.dumps(TrainConfig.from_options(**job["train"],
+                                                            out=job["run_dir"]).to_dict()))
+    return [f"{name}: {there!r} there, {here!r} here"
+            for name, there, here in _differences(stored, wanted) if name != "out"]
+
+
+def _differences(stored: dict, wanted: dict, prefix: str = ""):
+    for key, there in stored.items():
+        if key not in wanted:
+            continue
+        here = wanted[key]
+        if isinstance(there, dict) and isinstance(here, dict):
+            yield from _differences(there, here, f"{prefix}{key}.")
+        elif there != here:
+            yield f"{prefix}{key}", there, here
+
+
 def read_result(job: dict) -> dict:
     with open(result_path(job)) as stream:
         return json.load(stream)

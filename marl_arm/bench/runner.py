@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from marl_arm.bench.jobs import is_finished, run_job
+from marl_arm.bench.jobs import config_differences, is_finished, run_job
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
@@ -112,6 +112,7 @@ def _slug(text: str) -> str:
 def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     """Run every unfinished job of a study, then write its runs, table, plots and meta."""
     jobs = plan_jobs(study_name, options.profile, options.seeds, options.out, options.rows)
+    _refuse_changed_configs(jobs)
     study_dir = os.path.join(options.out, study_name)
     os.makedirs(study_dir, exist_ok=True)
     pending = [job for job in jobs if not is_finished(job)]
@@ -132,6 +133,17 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
             "seconds_this_invocation": round(time.perf_counter() - started, 1)})
     finally:
         report_claim.release()
+
+
+def _refuse_changed_configs(jobs: list[dict]) -> None:
+    """A `ValueError` when a job's directory was trained with another config than the study
+    now declares: its result (or checkpoint) would be reused under the wrong row."""
+    for job in jobs:
+        differences = config_differences(job)
+        if differences:
+            raise ValueError(f"{job['run_dir']} was trained with another config than row "
+                             f"{job['label']!r} now has ({'; '.join(differences[:3])}): move "
+                             f"it away, or use another --out")
 
 
 def _write_study_files(study_name: str, options: BenchOptions, jobs: list[dict],

@@ -55,8 +55,8 @@ class RunSpec:
     paper: dict = field(default_factory=dict)
 
 
-def _default_plots() -> tuple:
-    return (("learning_curves.png", learning_curves), ("success.png", table_chart))
+# Every study's plots unless it names its own (a study adds to them: `(*DEFAULT_PLOTS, ...)`).
+DEFAULT_PLOTS = (("learning_curves.png", learning_curves), ("success.png", table_chart))
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class Study:
     rows: Callable[[str], list]
     columns: tuple
     notes: tuple = ()
-    plots: tuple = field(default_factory=_default_plots)
+    plots: tuple = DEFAULT_PLOTS
     baseline_columns: dict = field(default_factory=dict)
     exports: tuple = ()
     tuned: bool = False

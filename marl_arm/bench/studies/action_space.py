@@ -20,7 +20,7 @@ from marl_arm.bench.studies._shared import (
     scheme,
     state_budgets,
 )
-from marl_arm.bench.study import Budget, RunSpec, Study, _default_plots
+from marl_arm.bench.study import DEFAULT_PLOTS, Budget, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, paper
 from marl_arm.bench.verdicts import Finding, verdict_note
 
@@ -54,8 +54,8 @@ def _budgets() -> dict:
 
 STUDY = Study(
     name="action-space", title="Action space: one agent or one per joint (paper Table 2)",
-    budgets=_budgets(), rows=_rows, notes=(verdict_note(*FINDINGS),),
+    tuned=True, budgets=_budgets(), rows=_rows, notes=(verdict_note(*FINDINGS),),
     columns=(ROW, ("scheme", column("scheme")), ("action space", column("action_space")),
              SUCCESS, STEPS, TRAIN_MIN, FRAMES_TO, SEEDS, ("paper steps", paper("steps")),
              ("paper training (h)", paper("training_h"))),
-    plots=(*_default_plots(), ("improvement.png", improvement_chart)))
+    plots=(*DEFAULT_PLOTS, ("improvement.png", improvement_chart)))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from marl_arm.bench.plots import lines_against
 from marl_arm.bench.studies._shared import STATE, action_space_name, scheme, state_budgets
-from marl_arm.bench.study import RunSpec, Study, _default_plots
+from marl_arm.bench.study import DEFAULT_PLOTS, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, learned
 from marl_arm.bench.verdicts import Finding, verdict_note
 
@@ -24,7 +24,8 @@ def _rows(profile: str) -> list[RunSpec]:
 
 STUDY = Study(
     name="joints", title="Scaling with the number of joints (beyond the paper)",
-    budgets=state_budgets(6_000, 200_000), rows=_rows, baseline_columns={"num_joints": "joints"},
+    tuned=True, budgets=state_budgets(6_000, 200_000), rows=_rows,
+    baseline_columns={"num_joints": "joints"},
     notes=(verdict_note(*(Finding(f"one agent or one per joint at m={m}", f"dqn m={m}",
                                   f"vdn m={m}") for m in range(2, 8))),),
     columns=(ROW, ("joints", column("joints")), ("scheme", column("scheme")),
@@ -32,5 +33,5 @@ STUDY = Study(
              ("parameters (M)", learned("parameters", 1e6, 3)),
              ("memory (MB)", learned("megabytes", 1, 2)), SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN,
              SEEDS),
-    plots=(*_default_plots(),
+    plots=(*DEFAULT_PLOTS,
            ("joints.png", lines_against("joints", "scheme", "number of joints (m)"))))
