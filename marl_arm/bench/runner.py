@@ -71,8 +71,8 @@ class BenchOptions:
 
 def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
               rows: tuple[str, ...] | None = None) -> list[dict]:
-    """Every job of a study under a profile: each row once per seed (only the rows labelled
-    `rows`, when given), then the baselines, on the env config of the learned rows
+    """Every job of a study under a profile: each row once per seed, seed by seed (only the
+    rows labelled `rows`, when given), then the baselines, on the env config of the learned rows
     (`Study.baseline_envs`). A tuned study's rows train with the sweep's picks for their
     algorithm, under the budget's fields and over the row's own (`bench.tuning`)."""
     study = get_study(study_name)
@@ -83,9 +83,11 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
     picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in specs))) \
         if study.tuned and profile in TUNED_PROFILES else {}
     jobs = []
-    for spec in specs:
-        algo = spec.train["algo"]
-        for seed in range(seeds):
+    # seed by seed: an interrupted study has every row at some seeds, not some rows at all of
+    # them, and runs trained side by side (`workers`) share the machine's load across rows
+    for seed in range(seeds):
+        for spec in specs:
+            algo = spec.train["algo"]
             name = f"{_slug(spec.label)}-seed{seed}"
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
                          "seed": seed, "columns": spec.columns, "paper": spec.paper,

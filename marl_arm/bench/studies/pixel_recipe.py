@@ -1,11 +1,13 @@
 """`pixel-recipe` (the ablation behind the pixel headline): what dqn needs to grasp from the
 camera image.
 
-One row per ingredient, all at the same budget and seeds: the image alone (the small CNN, its
-linear head, the default camera); a hidden layer in the head (the control for the next row,
-whose head has one); the arm's proprioception beside the image (`pixels_proprio`); then, with
-it, the camera narrowed onto the tray, and DrQ's random shift. The policy that is evaluated sees
-the image (and, where the row says so, the proprioception); no row reads the object's pose.
+One row per ingredient, each on top of the row before it, all at the same budget and seeds: the
+image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
+control for the next row, whose head has one); the arm's proprioception beside the image
+(`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels. Every row
+runs its encoder in bfloat16 but the last, the float32 control of the tray row, which measures
+what bfloat16 costs in success and gains in speed. The policy that is evaluated sees the image
+(and, where the row says so, the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
 
@@ -23,28 +25,36 @@ from marl_arm.bench.tables import (
 )
 from marl_arm.bench.verdicts import Finding, verdict_note
 
-IMAGE = dict(obs_type="pixels", model="cnn")
-WITH_PROPRIO = dict(obs_type="pixels_proprio", model="cnn")
-_ROWS = [  # label, what the table says of it, training fields
-    ("image", {"observation": "image", "head": "linear", "camera": "wide", "shift": 0}, IMAGE),
-    ("image, hidden-layer head", {"observation": "image", "head": "mlp", "camera": "wide",
-                                  "shift": 0}, dict(IMAGE, head="mlp")),
-    ("image + proprioception", {"observation": "image + proprioception", "head": "mlp",
-                                "camera": "wide", "shift": 0}, WITH_PROPRIO),
-    ("image + proprioception, tray camera", {"observation": "image + proprioception",
-                                             "head": "mlp", "camera": "tray", "shift": 0},
-     dict(WITH_PROPRIO, camera="tray")),
-    ("image + proprioception, shift 4", {"observation": "image + proprioception",
-                                         "head": "mlp", "camera": "wide", "shift": 4},
-     dict(WITH_PROPRIO, augment_pad=4)),
+FAST = "bfloat16"  # every row's encoder arithmetic but the control's (1.6x dqn's frames/s)
+
+
+def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
+          precision: str = FAST) -> RunSpec:
+    """One row: dqn with the small CNN on the image (and, with `proprio`, the arm's
+    proprioception), its head, camera, random shift in pixels and encoder precision."""
+    columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
+               "camera": camera, "shift": shift, "precision": precision}
+    train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
+                 head=head, camera=camera, augment_pad=shift, precision=precision)
+    return RunSpec(label, columns, train)
+
+
+TRAY = "image + proprioception, tray camera"
+_ROWS = [  # each ingredient on top of the row before it; the last two are the controls' pairs
+    _spec("image", False, "linear", "wide", 0),
+    _spec("image, hidden-layer head", False, "mlp", "wide", 0),
+    _spec("image + proprioception", True, "mlp", "wide", 0),
+    _spec(TRAY, True, "mlp", "tray", 0),
+    _spec(f"{TRAY}, shift 4", True, "mlp", "tray", 4),
+    _spec(f"{TRAY}, float32", True, "mlp", "tray", 0, precision="float32"),
 ]
 
 
 def _rows(profile: str) -> list[RunSpec]:
-    return [RunSpec(label, columns, dict(algo="dqn", **train)) for label, columns, train in _ROWS]
+    return list(_ROWS)
 
 
-QUICK_FRAMES = 40_000  # about 25 minutes a run on one core of the 2-core machine
+QUICK_FRAMES = 40_000  # about 15 minutes a run two at a time on this 2-core machine (bfloat16)
 
 _BUDGETS = {
     "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
@@ -63,9 +73,11 @@ STUDY = Study(
     notes=(verdict_note(
         Finding("hidden-layer head", "image, hidden-layer head", "image"),
         Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
-        Finding("tray camera", "image + proprioception, tray camera", "image + proprioception"),
-        Finding("random shift", "image + proprioception, shift 4", "image + proprioception")),),
+        Finding("tray camera", TRAY, "image + proprioception"),
+        Finding("random shift", f"{TRAY}, shift 4", TRAY),
+        Finding("bfloat16 encoder, success", TRAY, f"{TRAY}, float32"),
+        Finding("bfloat16 encoder, speed", TRAY, f"{TRAY}, float32", "frames_per_s")),),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
-             ("shift (px)", column("shift")), SUCCESS, STEPS, TRAIN_MIN, FRAMES_PER_S,
-             FRAMES_TO, SEEDS))
+             ("shift (px)", column("shift")), ("precision", column("precision")), SUCCESS,
+             STEPS, TRAIN_MIN, FRAMES_PER_S, FRAMES_TO, SEEDS))
