@@ -326,3 +326,19 @@ def test_rows_picks_a_subset_of_a_study_by_label(tmp_path):
         BenchOptions(study="action-space", rows=("dqn", "DQN"))
     with pytest.raises(ValueError, match="not of 'all'"):
         BenchOptions(study="all", rows=("dqn",))
+
+
+def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
+    from marl_arm.bench.studies.headline import EVALUATIONS
+
+    finals = [r for r in read_runs(smoke / "headline") if r["kind"] == "final"]
+    budget = STUDIES["headline"].budget("smoke")
+    assert finals and all(set(r["evaluations"]) == {name for name, _ in EVALUATIONS}
+                          for r in finals)
+    for row in finals:
+        assert all(e["episodes"] == budget.final_episodes for e in row["evaluations"].values())
+        trained_on = "cube" if row["columns"]["trained_on"] == "cube" else "training objects"
+        same = row["evaluations"][trained_on]  # its own objects: the final evaluation itself
+        assert same["episode_successes"] == row["episode_successes"]
+    table = (smoke / "headline" / "table.md").read_text()
+    assert "Against the paper's 92.37%" in table and "success, test objects" in table

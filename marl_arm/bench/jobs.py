@@ -91,12 +91,28 @@ def _train(job: dict) -> dict:
     trainer = Trainer(config, resume=True)
     trainer.run()
     final = evaluate_agent(trainer.agent, config, job["final_episodes"], trainer.eval_env)
+    evaluations = {name: final if config.env.replace(**overrides) == config.env else
+                   _evaluate_elsewhere(trainer.agent, config, overrides, job["final_episodes"])
+                   for name, overrides in job.get("evaluations", {}).items()}
     curve = [row for row in read_metrics(config.out) if row["kind"] == "eval"]
-    return {"final": final, "curve": curve, "frames": trainer.counters["frames"],
+    return {"final": final, "evaluations": evaluations, "curve": curve,
+            "frames": trainer.counters["frames"],
             "train_wall_s": trainer.counters["wall_s"],
             "parameters": parameter_count(trainer.agent.policy),
             "megabytes": parameter_megabytes(trainer.agent.policy),
             "config": config.to_dict()}
+
+
+def _evaluate_elsewhere(agent, config, overrides: dict, episodes: int) -> dict:
+    """`agent`'s final evaluation in the training env changed by `overrides` (env keywords)."""
+    from marl_arm.envs.arm_grasp import ArmGraspEnv
+    from marl_arm.trainers.trainer import evaluate_agent
+
+    env = ArmGraspEnv(**vars(config.env.replace(**overrides)))
+    try:
+        return evaluate_agent(agent, config, episodes, env)
+    finally:
+        env.close()
 
 
 def _baseline(job: dict) -> dict:

@@ -9,8 +9,10 @@ Every row carries `study`, `label` (the table row), `seed`, `columns` (what the 
 evaluation's `frames`, `wall_s`, `success_rate`, `mean_success_steps`, `episodes`,
 `first_seed` and per-episode `episode_successes` / `episode_steps`; a missing number (steps
 per success when nothing succeeded) is `null` (files written before this rule hold `NaN`).
-`"final"` and `"baseline"` rows carry the `code_hash` of the training code that produced them
-(`null` in runs finished before results recorded it).
+A `"final"` row's `evaluations` holds the same fields for each extra final evaluation of its
+run (`Study.evaluations`: name -> fields). `"final"` and `"baseline"` rows carry the
+`code_hash` of the training code that produced them (`null` in runs finished before results
+recorded it).
 """
 from __future__ import annotations
 
@@ -40,7 +42,9 @@ def job_rows(job: dict, result: dict) -> list[dict]:
                  "wall_s": result["train_wall_s"], **final,
                  "parameters": result["parameters"], "megabytes": result["megabytes"],
                  "algo": result["config"]["algo"],
-                 "num_joints": result["config"]["env"]["num_joints"]})
+                 "num_joints": result["config"]["env"]["num_joints"],
+                 "evaluations": {name: {k: stats.get(k) for k in EVAL_FIELDS}
+                                 for name, stats in result.get("evaluations", {}).items()}})
     return rows
 
 

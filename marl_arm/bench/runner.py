@@ -95,6 +95,7 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
                                    **picks.get(algo, {}), **spec.train, "seed": seed,
                                    "eval_seed": EVAL_SEED},
                          "final_episodes": budget.final_episodes,
+                         "evaluations": dict(study.evaluations),
                          "run_dir": os.path.join(runs_dir, name)})
     for columns, env in study.baseline_envs(profile):
         for controller in BASELINES:

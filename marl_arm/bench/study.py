@@ -77,6 +77,8 @@ class Study:
             (the sweep's `picks.json`).
         tuned: whether its quick and paper runs train with the sweep's picks
             (`bench.tuning`); state studies are, the sweep and the pixel studies are not.
+        evaluations: (name, env keywords) pairs: every run is also evaluated, on its budget's
+            final episodes, in the training env changed by each (the headline's object sets).
     """
 
     name: str
@@ -89,6 +91,7 @@ class Study:
     baseline_columns: dict = field(default_factory=dict)
     exports: tuple = ()
     tuned: bool = False
+    evaluations: tuple = ()
 
     def budget(self, profile: str) -> Budget:
         check_profile(profile)

@@ -123,6 +123,23 @@ def learned(name: str, scale: float = 1.0, digits: int = 1, how=iqm):
     return cell
 
 
+def evaluation_success(group: RowGroup, name: str) -> tuple[float, float, float] | None:
+    """(IQM, low, high) over seeds of the success rate of the runs' extra final evaluation
+    `name` (`Study.evaluations`); None for a row without it (a baseline)."""
+    rates = [r.get("evaluations", {}).get(name, {}).get("success_rate") for r in group.finals]
+    if group.kind == "baseline" or None in rates or not rates:
+        return None
+    return iqm_interval(np.array(rates, dtype=float))
+
+
+def evaluated_on(name: str):
+    """The success of the runs' extra final evaluation `name`: IQM [95% CI] over seeds."""
+    def cell(group: RowGroup) -> str:
+        success = evaluation_success(group, name)
+        return "–" if success is None else "{:.2f} [{:.2f}, {:.2f}]".format(*success)
+    return cell
+
+
 def _frames_per_second(group: RowGroup) -> str:
     """Training frames per second of wall clock, mean over seeds (evaluations included)."""
     if group.kind == "baseline":

@@ -9,6 +9,7 @@
 | `sweep` | every action-space algorithm on one grid (lr x a knob); picks for the rest | tuning |
 | `pixels` | every action-space algorithm on pixels with the small CNN | beyond the paper |
 | `pixel-recipe` | dqn on the image; hidden head, proprioception, tray camera, shift | ablation |
+| `headline` | the state and pixel learners on cube and training objects, 3 test sets | headline |
 
 Adding a study: one module here defining `STUDY`, and one line in `STUDIES` below.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 from marl_arm.bench.studies import (
     action_space,
     depth,
+    headline,
     joints,
     pixel_recipe,
     pixels,
@@ -33,6 +35,7 @@ STUDIES: dict[str, Study] = {study.name: study for study in (
     sweep.STUDY,
     pixels.STUDY,
     pixel_recipe.STUDY,
+    headline.STUDY,
 )}
 
 

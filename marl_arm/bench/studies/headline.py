@@ -1,0 +1,101 @@
+"""`headline`: the best learner of the state and of the pixel setting against the paper's
+headline (92.37% grasp success at about 32 steps a task).
+
+Each learner trains on the cube and on the training objects; every run is evaluated on the
+cube, the training objects and the held-out test objects (200 episodes each under `quick`),
+so the README's headline is regenerated at the current commit by one command. The state
+learner is VDN, the learner of the earlier headline (`results/headline/`, trained with older
+code); the pixel learner is dqn with the pixel recipe's tray-camera row (image and
+proprioception, bfloat16 encoder: `pixel_recipe`).
+"""
+from __future__ import annotations
+
+from marl_arm.bench.studies._shared import SMOKE, STATE, TASK
+from marl_arm.bench.studies.pixel_recipe import FAST
+from marl_arm.bench.study import Budget, RunSpec, Study
+from marl_arm.bench.tables import (
+    ROW,
+    SEEDS,
+    STEPS,
+    SUCCESS,
+    TRAIN_MIN,
+    RowGroup,
+    column,
+    evaluated_on,
+    evaluation_success,
+    learned,
+)
+
+PAPER_SUCCESS, PAPER_STEPS = 0.9237, 32
+EVALUATIONS = (("cube", {"object_set": "cube"}), ("training objects", {"object_set": "train"}),
+               ("test objects", {"object_set": "test"}))
+STATE_LEARNER, PIXEL_LEARNER = "vdn", "dqn"
+PIXELS = dict(obs_type="pixels_proprio", model="cnn", head="mlp", camera="tray",
+              precision=FAST)
+_OBJECT_SETS = (("cube", "cube"), ("training objects", "train"))
+# frames per run: profile -> setting -> object set
+_FRAMES = {"smoke": {"state": {"cube": 200, "train": 200}, "pixels": {"cube": 200, "train": 200}},
+           "quick": {"state": {"cube": 40_000, "train": 60_000},
+                     "pixels": {"cube": 40_000, "train": 40_000}},
+           "paper": {"state": {"cube": 100_000, "train": 100_000},
+                     "pixels": {"cube": 100_000, "train": 100_000}}}
+
+
+def _rows(profile: str) -> list[RunSpec]:
+    rows = []
+    for setting, algo, observation, fields in (
+            ("state", STATE_LEARNER, "state", STATE),
+            ("pixels", PIXEL_LEARNER, "image + proprioception", PIXELS)):
+        for trained_on, object_set in _OBJECT_SETS:
+            frames = _FRAMES[profile][setting][object_set]
+            rows.append(RunSpec(
+                f"{algo}, {observation}, {trained_on}",
+                {"algo": algo, "observation": observation, "trained_on": trained_on,
+                 "frames": frames},
+                dict(algo=algo, **fields, object_set=object_set, frames=frames,
+                     eval_every=frames if profile == "smoke" else frames // 4,
+                     buffer_size=frames)))
+    return rows
+
+
+def paper_note(groups: list[RowGroup]) -> str:
+    """Against the paper, per learned row and object set: whether the success IQM's whole 95%
+    interval is above 92.37% ("beats it"), only its point estimate ("point estimate only") or
+    neither ("below"), and the row's steps per success on its training objects."""
+    lines = []
+    for group in (g for g in groups if g.kind == "learned"):
+        verdicts = [f"{name} {_against_paper(evaluation_success(group, name))}"
+                    for name, _ in EVALUATIONS]
+        steps = learned("mean_success_steps")(group)
+        lines.append(f"{group.label}: {'; '.join(verdicts)}; {steps} steps per success")
+    return (f"Against the paper's {PAPER_SUCCESS:.2%} at about {PAPER_STEPS} steps: "
+            + ". ".join(lines) + ".")
+
+
+def _against_paper(success: tuple | None) -> str:
+    if success is None:
+        return "not evaluated"
+    rate, low, _ = success
+    if low > PAPER_SUCCESS:
+        return "beats it"
+    return "point estimate only" if rate > PAPER_SUCCESS else "below"
+
+
+_SMOKE = {**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}
+_BUDGETS = {
+    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=_SMOKE),
+    "quick": Budget(seeds=5, final_episodes=200, baseline_episodes=200,
+                    train=dict(TASK, eval_episodes=20)),
+    "paper": Budget(seeds=5, final_episodes=200, baseline_episodes=200,
+                    train=dict(TASK, eval_episodes=50)),
+}
+
+STUDY = Study(
+    name="headline", title="The headline: the best learners against the paper's 92.37%",
+    budgets=_BUDGETS, rows=_rows, evaluations=EVALUATIONS,
+    baseline_columns={"object_set": "trained_on"}, notes=(paper_note,),
+    columns=(ROW, ("learner", column("algo")), ("observation", column("observation")),
+             ("trained on", column("trained_on")), ("frames", column("frames")),
+             ("success on its training objects", SUCCESS[1]),
+             *((f"success, {name}", evaluated_on(name)) for name, _ in EVALUATIONS),
+             STEPS, TRAIN_MIN, SEEDS))
