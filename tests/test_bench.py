@@ -88,6 +88,8 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     exported = json.loads((study_dir / "marl_eval.json").read_text())
     assert set(exported["marl_arm"][study]) == {j["label"] for j in trained}
     assert {r["code_hash"] for r in rows if r["kind"] != "eval"} == {code_hash()}
+    for name, _ in STUDIES[study].exports:  # the sweep's picks.json
+        assert json.loads((study_dir / name).read_text())
     assert "**Stale**" not in markdown
 
 

@@ -73,17 +73,16 @@ def test_a_tuned_study_without_a_pick_for_its_algorithm_is_refused(tmp_path):
         read_picks(str(tmp_path), "action-space", ["dqn", "ppo"])
 
 
-def test_the_sweeps_table_states_its_picks_and_writes_them_for_the_other_studies(tmp_path):
+def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_path):
     from marl_arm.bench.records import read_runs
-    from marl_arm.bench.report import regenerate
 
-    shutil.copytree(os.path.join(REPO, "results", "sweep"), tmp_path / "sweep",
-                    ignore=shutil.ignore_patterns("runs"))
-    (tmp_path / "sweep" / "picks.json").unlink(missing_ok=True)
-    regenerate(str(tmp_path / "sweep"))
-    written = json.loads((tmp_path / "sweep" / "picks.json").read_text())["picks"]
+    committed = os.path.join(REPO, "results", "sweep")
+    groups = group_rows(read_runs(committed))
+    written = json.loads(open(os.path.join(committed, "picks.json")).read())["picks"]
     assert set(written) == set(GRID)
-    assert written == pick_configurations(group_rows(read_runs(str(tmp_path / "sweep"))), GRID)
-    note = (tmp_path / "sweep" / "table.md").read_text().splitlines()[-1]
+    assert written == pick_configurations(groups, GRID)  # the committed file is the rule's
+    note = SWEEP.notes[-1](groups)
     assert note.startswith("Picks (") and all(f"{algo}: lr " in note for algo in GRID)
+    (tmp_path / "sweep").mkdir()
+    shutil.copy(os.path.join(committed, "picks.json"), tmp_path / "sweep")
     assert read_picks(str(tmp_path), "action-space", ["dqn"]) == {"dqn": written["dqn"]["fields"]}

@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from marl_arm.bench.stats import iqm
 from marl_arm.bench.tables import RowGroup
 
 PICKS_NAME = "picks.json"
@@ -37,7 +38,7 @@ def pick_configurations(groups: list[RowGroup], grid: dict) -> dict:
         points = [g for g in groups if g.kind == "learned" and g.columns.get("algo") == algo]
         if not points:
             continue
-        scores = [g.success()[0] for g in points]
+        scores = [iqm(g.values("success_rate")) for g in points]  # no interval: a point each
         minutes = [float(np.mean(g.values("wall_s"))) / 60 for g in points]
         tied = [k for k, score in enumerate(scores) if score >= max(scores) - PICK_TOLERANCE]
         chosen = min(tied, key=lambda k: minutes[k])
