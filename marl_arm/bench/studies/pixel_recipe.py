@@ -4,9 +4,9 @@ camera image.
 One row per ingredient, each on top of the row before it, all at the same budget and seeds: the
 image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
 control for the next row, whose head has one); the arm's proprioception beside the image
-(`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels. Every row
-runs its encoder in bfloat16 but the last, the float32 control of the tray row, which measures
-what bfloat16 costs in success and gains in speed. The policy that is evaluated sees the image
+(`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
+returns. Every row runs its encoder in bfloat16 but the last, the float32 control of the tray
+row, which measures what bfloat16 costs in success and gains in speed. The policy that is evaluated sees the image
 (and, where the row says so, the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
@@ -28,14 +28,16 @@ from marl_arm.bench.verdicts import Finding, verdict_note
 FAST = "bfloat16"  # every row's encoder arithmetic but the control's (1.6x dqn's frames/s)
 
 
-def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
+def _spec(label: str, proprio: bool, head: str, camera: str, shift: int, n_steps: int = 1,
           precision: str = FAST) -> RunSpec:
     """One row: dqn with the small CNN on the image (and, with `proprio`, the arm's
-    proprioception), its head, camera, random shift in pixels and encoder precision."""
+    proprioception), its head, camera, random shift in pixels, n-step returns and encoder
+    precision."""
     columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
-               "camera": camera, "shift": shift, "precision": precision}
+               "camera": camera, "shift": shift, "n_steps": n_steps, "precision": precision}
     train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
-                 head=head, camera=camera, augment_pad=shift, precision=precision)
+                 head=head, camera=camera, augment_pad=shift, n_steps=n_steps,
+                 precision=precision)
     return RunSpec(label, columns, train)
 
 
@@ -46,6 +48,7 @@ _ROWS = [  # each ingredient on top of the row before it; the last two are the c
     _spec("image + proprioception", True, "mlp", "wide", 0),
     _spec(TRAY, True, "mlp", "tray", 0),
     _spec(f"{TRAY}, shift 4", True, "mlp", "tray", 4),
+    _spec(f"{TRAY}, shift 4, 3-step returns", True, "mlp", "tray", 4, n_steps=3),
     _spec(f"{TRAY}, float32", True, "mlp", "tray", 0, precision="float32"),
 ]
 
@@ -75,9 +78,11 @@ STUDY = Study(
         Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
         Finding("tray camera", TRAY, "image + proprioception"),
         Finding("random shift", f"{TRAY}, shift 4", TRAY),
+        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4"),
         Finding("bfloat16 encoder, success", TRAY, f"{TRAY}, float32"),
         Finding("bfloat16 encoder, speed", TRAY, f"{TRAY}, float32", "frames_per_s")),),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
-             ("shift (px)", column("shift")), ("precision", column("precision")), SUCCESS,
+             ("shift (px)", column("shift")), ("n-step", column("n_steps")),
+             ("precision", column("precision")), SUCCESS,
              STEPS, TRAIN_MIN, FRAMES_PER_S, FRAMES_TO, SEEDS))
