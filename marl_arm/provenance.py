@@ -59,16 +59,23 @@ def git_commit() -> str | None:
 # trained number as it was, and a run's configuration is recorded beside it anyway.
 TRAINING_CODE = ("marl_arm/envs", "marl_arm/evaluation.py", "marl_arm/models", "marl_arm/robots",
                  "marl_arm/sim", "marl_arm/tasks", "marl_arm/trainers", "baselines")
+# Of the algorithms, a run depends on its own only (`code_hash(algo)`): the modules its
+# algorithm and config classes are defined in, along their bases. The registry is not code a
+# run executes differently when another algorithm is added.
+ALGORITHMS_DIR = os.path.join("marl_arm", "trainers", "algorithms")
+SHARED_ALGORITHM_FILES = ("base.py",)
 
 
-def code_hash() -> str:
-    """SHA-256 of every `.py` file of `TRAINING_CODE` (paths and contents, in sorted order).
+def code_hash(algo: str | None = None) -> str:
+    """SHA-256 of the training code a run of `algo` executes (paths and contents, in sorted
+    order): every `.py` file of `TRAINING_CODE` outside the algorithms, `base.py`, and the
+    modules of `algo`'s classes; without `algo` (baselines, study metadata), none of theirs.
 
     Read from the files themselves, so it needs no git and tells uncommitted code apart too.
     """
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     digest = hashlib.sha256()
-    for path in _training_files(root):
+    for path in sorted(set(_training_files(root)) | set(_algorithm_files(root, algo))):
         digest.update(os.path.relpath(path, root).encode() + b"\0")
         with open(path, "rb") as stream:
             digest.update(stream.read() + b"\0")
@@ -76,14 +83,31 @@ def code_hash() -> str:
 
 
 def _training_files(root: str) -> list[str]:
+    """`TRAINING_CODE`'s `.py` files but the algorithms' own modules."""
+    algorithms = os.path.join(root, ALGORITHMS_DIR)
     files = []
     for entry in TRAINING_CODE:
         path = os.path.join(root, entry)
         if os.path.isfile(path):
             files.append(path)
         for folder, _, names in os.walk(path):
-            files += [os.path.join(folder, name) for name in names if name.endswith(".py")]
-    return sorted(files)
+            files += [os.path.join(folder, name) for name in names if name.endswith(".py")
+                      and (folder != algorithms or name in SHARED_ALGORITHM_FILES)]
+    return files
+
+
+def _algorithm_files(root: str, algo: str | None) -> list[str]:
+    """The files under `ALGORITHMS_DIR` that define `algo`'s classes and their bases."""
+    if algo is None:
+        return []
+    from marl_arm.trainers.algorithms import get_algorithm
+
+    algorithm = get_algorithm(algo)
+    package = ALGORITHMS_DIR.replace(os.sep, ".") + "."
+    modules = {cls.__module__ for owner in (algorithm, algorithm.config_class)
+               for cls in owner.__mro__ if cls.__module__.startswith(package)}
+    return [os.path.join(root, ALGORITHMS_DIR, module[len(package):] + ".py")
+            for module in modules]
 
 
 def provenance() -> dict:

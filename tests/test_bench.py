@@ -87,7 +87,7 @@ def test_the_smoke_profile_writes_a_well_formed_table_and_plots(smoke, study):
     assert meta["versions"]["torchrl"] and meta["machine"]["usable_cores"] >= 1
     exported = json.loads((study_dir / "marl_eval.json").read_text())
     assert set(exported["marl_arm"][study]) == {j["label"] for j in trained}
-    assert {r["code_hash"] for r in rows if r["kind"] != "eval"} == {code_hash()}
+    assert all(r["code_hash"] == code_hash(r.get("algo")) for r in rows if r["kind"] != "eval")
     for name, _ in STUDIES[study].exports:  # the sweep's picks.json
         assert json.loads((study_dir / name).read_text())
     assert "**Stale**" not in markdown
@@ -277,33 +277,48 @@ def test_a_study_is_stale_unless_trained_with_the_current_code():
 def test_each_run_says_whether_it_was_trained_with_the_current_code():
     from marl_arm.bench.freshness import stale_reason
 
-    current, old = code_hash(), "0" * 64
+    old = "0" * 64
     meta = {"code_hash": old, "git_commit": "abc"}  # the runs' own hashes outrank the meta's
 
-    def row(label, kind, trained_with):
-        return {"label": label, "kind": kind, "code_hash": trained_with}
+    def row(label, kind, trained_with, algo="dqn"):
+        return {"label": label, "kind": kind, "code_hash": trained_with, "algo": algo}
 
-    fresh = [row("dqn", "final", current), row("dqn", "eval", None),
-             row("random", "baseline", current)]
+    fresh = [row("dqn", "final", code_hash("dqn")), row("dqn", "eval", None),
+             row("vdn", "final", code_hash("vdn"), "vdn"),
+             row("random", "baseline", code_hash(), None)]
     assert stale_reason(meta, fresh) is None
-    reason = stale_reason(meta, fresh + [row("vdn", "final", old), row("ppo", "final", None)])
-    assert reason.startswith("rows vdn, ppo were trained with code 000000000000, unrecorded")
+    swapped = row("vdn", "final", code_hash("dqn"), "vdn")  # another algorithm's code
+    reason = stale_reason(meta, fresh + [swapped, row("ppo", "final", None, "ppo")])
+    assert reason.startswith("rows vdn, ppo were trained with code ")
+    assert "unrecorded" in reason
 
 
 def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
     import marl_arm.provenance as provenance
 
     package = tmp_path / "repo" / "marl_arm"
-    for folder in ("trainers", "bench"):
-        (package / folder).mkdir(parents=True)
-        (package / folder / "code.py").write_text("x = 1\n")
+    algorithms = package / "trainers" / "algorithms"
+    for folder in (package / "bench", algorithms):
+        folder.mkdir(parents=True)
+    modules = ("base", "q_learning", "dqn", "vdn", "qmix", "__init__")
+    for path in (package / "bench" / "code.py", package / "cli.py",
+                 package / "trainers" / "code.py", *(algorithms / f"{m}.py" for m in modules)):
+        path.write_text("x = 1\n")
     monkeypatch.setattr(provenance, "__file__", str(package / "provenance.py"))
-    first = provenance.code_hash()
-    (package / "bench" / "code.py").write_text("x = 2\n")  # how tables are drawn
-    (package / "cli.py").write_text("x = 2\n")
-    assert provenance.code_hash() == first
-    (package / "trainers" / "code.py").write_text("x = 2\n")  # how runs are trained
-    assert provenance.code_hash() != first
+    first = {algo: provenance.code_hash(algo) for algo in (None, "dqn", "qmix")}
+
+    def after(path, algos_changed):
+        path.write_text(path.read_text() + "x = 2\n")
+        now = {algo: provenance.code_hash(algo) for algo in first}
+        assert {algo for algo in first if now[algo] != first[algo]} == algos_changed
+        first.update(now)
+
+    after(package / "bench" / "code.py", set())         # how tables are drawn
+    after(package / "cli.py", set())
+    after(algorithms / "__init__.py", set())            # the registry
+    after(algorithms / "qmix.py", {"qmix"})             # one algorithm's own module
+    after(algorithms / "q_learning.py", {"dqn", "qmix"})  # their family's
+    after(package / "trainers" / "code.py", {None, "dqn", "qmix"})  # every run's
 
 
 def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys):

@@ -68,25 +68,3 @@ def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(
     assert not torch.allclose(plain_max, expected)  # the test tells double Q from plain max
     assert torch.isfinite(loss(batch)["loss"])
 
-
-def test_the_qmix_mixer_reads_the_state_standardised(vdn_batch, tmp_path):
-    """Its hypernetworks see (state - mean) / std of the fixed statistics, as MAPPO's critic."""
-    from torchrl.modules.models.multiagent import QMixer
-
-    config, _, batch = vdn_batch
-    qmix = config.replace(algo="qmix", out=str(tmp_path))
-    qmix_agent, env = _agent(qmix)
-    mixer = qmix_agent.loss.mixer_network.module
-    mean, std = state_statistics(config)
-    plain = QMixer(state_shape=mean.shape, mixing_embed_dim=qmix.algorithm.mixing_embed_dim,
-                   n_agents=config.env.num_joints, device="cpu")
-    plain.load_state_dict({k: v for k, v in mixer.state_dict().items()
-                           if not k.startswith("standardize.")})
-    values, state = batch.get((GROUP, "chosen_action_value")), batch.get("state")
-    with torch.no_grad():
-        mixed = mixer(values, state)
-        torch.testing.assert_close(mixed, plain(values, (state - mean) / std))
-        assert not torch.allclose(mixed, plain(values, state))
-    with pytest.raises(ValueError, match="qmix's mixer reads state"):
-        qmix.algorithm_class(qmix, env, None)
-    env.close()

@@ -1,14 +1,15 @@
 """Whether a study's committed results were trained with the training code that is here now.
 
-`marl_arm.provenance.code_hash` digests the training code (`TRAINING_CODE`: the simulator,
-tasks, envs, networks, learners, evaluation and baselines; not the harness that draws tables).
-Every finished run records the hash it was trained with (its `"final"` or `"baseline"` row of
-`runs.jsonl`); a study whose runs all carry the current hash is current, one with any other is
-stale, and the reason names the rows trained with other code (or with none recorded). A study
-none of whose runs recorded a hash falls back on `meta.json`'s `code_hash` (that of the first
-invocation that trained), which before this rule covered all of `marl_arm/` and so never
-matches now.
-`marl-arm bench` and `marl-arm plot` say when a study is stale.
+`marl_arm.provenance.code_hash(algo)` digests the training code a run of `algo` executes
+(`TRAINING_CODE`: the simulator, tasks, envs, networks, the learners' shared code and `algo`'s
+own modules, evaluation and baselines; not the harness that draws tables, nor the other
+algorithms). Every finished run records the hash it was trained with (its `"final"` or
+`"baseline"` row of `runs.jsonl`); a study whose runs all carry the current hash of their
+algorithm is current, one with any other is stale, and the reason names the rows trained with
+other code (or with none recorded). A study none of whose runs recorded a hash falls back on
+`meta.json`'s `code_hash` (that of the first invocation that trained), which before this rule
+covered all of `marl_arm/` and so never matches now. `marl-arm bench` and `marl-arm plot` say
+when a study is stale.
 """
 from __future__ import annotations
 
@@ -24,17 +25,24 @@ _RESULT_KINDS = ("final", "baseline")
 def stale_reason(meta: dict, rows: list[dict] | None = None,
                  current: str | None = None) -> str | None:
     """Why the results of `meta` (and its `runs.jsonl` `rows`) are stale, or None when every
-    run was trained with the current code."""
-    current = current or code_hash()
+    run was trained with the current code of its algorithm (`current`, if given, stands for
+    the current code of every algorithm and of the metadata)."""
     results = [row for row in rows or () if row["kind"] in _RESULT_KINDS]
     if any(row.get("code_hash") for row in results):
-        other = [row for row in results if row.get("code_hash") != current]
+        hashes = {}  # algo (None for baselines) -> its current code's hash
+
+        def now(row: dict) -> str:
+            algo = row.get("algo") if row["kind"] == "final" else None
+            return current or hashes.setdefault(algo, code_hash(algo))
+
+        other = [row for row in results if row.get("code_hash") != now(row)]
         if not other:
             return None
         labels = list(dict.fromkeys(row["label"] for row in other))
-        hashes = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
-        return (f"rows {', '.join(labels)} were trained with code {', '.join(hashes)}, the "
-                f"current code is {current[:12]}; rerun them to make the table current")
+        was = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
+        return (f"rows {', '.join(labels)} were trained with code {', '.join(was)}, not the "
+                f"current code of their algorithms; rerun them to make the table current")
+    current = current or code_hash()
     trained = meta.get("code_hash")
     if trained is None:
         return (f"trained at commit {meta.get('git_commit')}, before code hashes were recorded; "

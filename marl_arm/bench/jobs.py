@@ -73,7 +73,8 @@ def run_job(job: dict, wait: bool = True) -> dict:
         from marl_arm.atomic import write_json_atomic
         from marl_arm.provenance import code_hash
 
-        trained_with = code_hash()  # before the work: an edit while it runs makes it stale
+        # before the work: an edit while it runs makes it stale
+        trained_with = code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
         result = _train(job) if job["kind"] == "train" else _baseline(job)
         write_json_atomic(result_path(job), {**result, "code_hash": trained_with})
         return result

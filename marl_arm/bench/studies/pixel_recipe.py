@@ -6,8 +6,9 @@ image alone (the small CNN, its linear head, the default camera); a hidden layer
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
 returns. Every row runs its encoder in bfloat16 but the last, the float32 control of the tray
-row, which measures what bfloat16 costs in success and gains in speed. The policy that is evaluated sees the image
-(and, where the row says so, the proprioception); no row reads the object's pose.
+row, which measures what bfloat16 costs in success and gains in speed. The policy that is
+evaluated sees the image (and, where the row says so, the proprioception); no row reads the
+object's pose.
 """
 from __future__ import annotations
 
