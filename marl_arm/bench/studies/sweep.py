@@ -11,8 +11,9 @@ from __future__ import annotations
 from dataclasses import replace
 from itertools import product
 
+from marl_arm.bench.plots import lines_against
 from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, STATE, scheme, state_budgets
-from marl_arm.bench.study import RunSpec, Study
+from marl_arm.bench.study import DEFAULT_PLOTS, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, RowGroup, column
 from marl_arm.bench.tuning import PICK_RULE, PICKS_NAME, pick_configurations, picks_note
 
@@ -37,10 +38,24 @@ def _label(algo: str, point: dict) -> str:
     return algo + "".join(f" {field}={value:g}" for field, value in point.items())
 
 
+def _knob(point: dict) -> str:
+    """The point's family knob as the plot's lines name it, e.g. "n_steps=3"."""
+    return ", ".join(f"{field}={value:g}" for field, value in point.items() if field != "lr")
+
+
 def _rows(profile: str) -> list[RunSpec]:
-    return [RunSpec(_label(algo, point), {"algo": algo, "scheme": scheme(algo), **point},
+    return [RunSpec(_label(algo, point),
+                    {"algo": algo, "scheme": scheme(algo), **point, "knob": _knob(point)},
                     dict(algo=algo, **point, **STATE))
             for algo in _ALGOS[profile] for point in _points(algo, profile)]
+
+
+def success_against_lr(groups: list[RowGroup], table, title: str, path: str) -> str:
+    """Success and frames to 80% against the learning rate, one line per algorithm and knob
+    value (per algorithm for sweeps from before the knob)."""
+    series = "knob" if any("knob" in g.columns for g in groups) else "algo"
+    return lines_against("lr", series, "Adam learning rate", log_x=True)(groups, table, title,
+                                                                          path)
 
 
 def _budgets() -> dict:
@@ -58,7 +73,7 @@ STUDY = Study(
     name="sweep", title="Tuning sweep: the same grid for every algorithm",
     budgets=_budgets(), rows=_rows,
     notes=(lambda groups: picks_note(pick_configurations(groups, GRID)),),
-    exports=((PICKS_NAME, picks),),
+    exports=((PICKS_NAME, picks),), plots=(*DEFAULT_PLOTS, ("sweep.png", success_against_lr)),
     columns=(ROW, ("algo", column("algo")), ("scheme", column("scheme")), ("lr", column("lr")),
              ("n-step", column("n_steps")), ("PPO epochs", column("ppo_epochs")),
              SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN, SEEDS))
