@@ -77,6 +77,14 @@ def _bench(args: argparse.Namespace) -> None:
                            workers=args.workers, ray_address=args.ray_address, out=args.out,
                            rows=tuple(args.rows) if args.rows else None)
     command = "marl-arm " + " ".join(args.argv)
+    if args.plan:
+        from marl_arm.bench import plan_jobs
+        from marl_arm.bench.estimate import plan_summary
+
+        for study in options.studies():
+            jobs = plan_jobs(study, options.profile, options.seeds, options.out, options.rows)
+            print(plan_summary(study, jobs, options.profile, options.out))
+        return
     for study in options.studies():
         run_study(study, options, command)
         print(f"{study}: {os.path.join(args.out, study, 'table.md')}"
@@ -156,6 +164,9 @@ def _add_bench_parsers(commands) -> None:
     bench.add_argument("--out", default="results", help="results folder (default: results)")
     bench.add_argument("--rows", nargs="+", default=None, metavar="LABEL",
                        help="run only these rows of the study, by label (default: all)")
+    bench.add_argument("--plan", action="store_true",
+                       help="print the runs and frames it would train, and the hours they "
+                            "would take at the speed committed runs measured; run nothing")
     bench.set_defaults(run=_bench)
     plot = commands.add_parser("plot", help="redraw a study's table and plots from its runs.jsonl")
     plot.add_argument("study", help=f"one of {', '.join(studies)}")

@@ -1,0 +1,72 @@
+"""`marl-arm bench STUDY --plan`: what a study would run, and about how long it would take.
+
+The estimate divides each run's frames by the training frames per second that committed runs
+of the same learner and observation measured (`<out>/*/runs.jsonl` with its `meta.json`: the
+final row's frames over its wall clock, evaluations included; the median over runs), so it
+speaks for the machine those runs were trained on. A learner nothing measured yet is named
+as such, not guessed.
+"""
+from __future__ import annotations
+
+import json
+import os
+from collections import defaultdict
+
+import numpy as np
+
+from marl_arm.bench.records import RUNS_NAME, read_runs
+
+REPORT_FIELDS = ("algo", "obs_type", "model", "precision")  # what a run's speed depends on most
+
+
+def _key(train: dict) -> tuple:
+    defaults = {"obs_type": "state", "model": "mlp", "precision": "float32"}
+    return tuple(train.get(field, defaults.get(field)) for field in REPORT_FIELDS)
+
+
+def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
+    """`_key` -> (median training frames/s, runs measured) over the committed studies in
+    `out`."""
+    rates: dict = defaultdict(list)
+    for study in sorted(os.listdir(out)) if os.path.isdir(out) else ():
+        study_dir = os.path.join(out, study)
+        meta_path = os.path.join(study_dir, "meta.json")
+        if not (os.path.exists(meta_path) and os.path.exists(os.path.join(study_dir,
+                                                                          RUNS_NAME))):
+            continue
+        with open(meta_path) as stream:
+            configs = json.load(stream).get("rows", {})
+        for row in read_runs(study_dir):
+            if row["kind"] == "final" and row["label"] in configs and row.get("wall_s"):
+                rates[_key(configs[row["label"]])].append(row["frames"] / row["wall_s"])
+    return {key: (float(np.median(values)), len(values)) for key, values in rates.items()}
+
+
+def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
+    """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
+    hours they would take at the measured rates."""
+    trained = [job for job in jobs if job["kind"] == "train"]
+    groups: dict = defaultdict(list)
+    for job in trained:
+        groups[_key(job["train"])].append(job["train"]["frames"])
+    rates = measured_rates(out)
+    lines = [f"{study} ({profile}): {len(trained)} training runs "
+             f"({sum(sum(f) for f in groups.values()):,} frames) and "
+             f"{len(jobs) - len(trained)} baseline evaluations"]
+    hours, unknown = 0.0, []
+    for key, frames in groups.items():
+        name = ", ".join(str(value) for value in key)
+        if key in rates:
+            rate, runs = rates[key]
+            hours += sum(frames) / rate / 3600
+            speed = (f"{rate:.1f} frames/s measured over {runs} committed runs: about "
+                     f"{sum(frames) / rate / 3600:.1f} h")
+        else:
+            unknown.append(name)
+            speed = "no committed run measured its speed"
+        lines.append(f"  {name}: {len(frames)} runs, {sum(frames):,} frames; {speed}")
+    total = f"about {hours:.1f} h in one process" + (
+        " for the measured part" if unknown else "")
+    lines.append(f"  total: {total}; with --workers K about that over K where the machine has "
+                 f"K free cores (measured rates are this machine's, at the load they ran under)")
+    return "\n".join(lines)

@@ -1,0 +1,39 @@
+"""`marl-arm bench --plan`: the runs a study would train and the hours they would take."""
+from __future__ import annotations
+
+import json
+
+from marl_arm.bench import plan_jobs
+from marl_arm.bench.estimate import measured_rates, plan_summary
+from marl_arm.cli import main as cli_main
+
+
+def _committed_study(out, rate_dqn: float) -> None:
+    """A study folder whose two dqn runs on state trained at `rate_dqn` and 2 * `rate_dqn`."""
+    study = out / "done"
+    study.mkdir(parents=True)
+    (study / "meta.json").write_text(json.dumps(
+        {"rows": {"dqn": {"algo": "dqn", "obs_type": "state", "model": "mlp"}}}))
+    rows = [{"kind": "final", "label": "dqn", "frames": 1000, "wall_s": 1000 / rate}
+            for rate in (rate_dqn, 2 * rate_dqn)]
+    (study / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
+def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path):
+    _committed_study(tmp_path, rate_dqn=100.0)
+    assert measured_rates(str(tmp_path)) == {("dqn", "state", "mlp", "float32"): (150.0, 2)}
+    jobs = plan_jobs("replay", "smoke", 1, str(tmp_path))  # 4 dqn rows of 200 frames
+    summary = plan_summary("replay", jobs, "smoke", str(tmp_path))
+    assert summary.splitlines()[0] == ("replay (smoke): 4 training runs (800 frames) and 3 "
+                                       "baseline evaluations")
+    assert "dqn, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured over 2 " \
+           "committed runs" in summary
+    jobs = plan_jobs("pixel-recipe", "smoke", 1, str(tmp_path))
+    assert "no committed run measured its speed" in plan_summary("pixel-recipe", jobs, "smoke",
+                                                                 str(tmp_path))
+
+
+def test_bench_plan_trains_nothing(tmp_path, capsys):
+    cli_main(["bench", "replay", "--profile", "smoke", "--out", str(tmp_path), "--plan"])
+    assert "replay (smoke): 4 training runs" in capsys.readouterr().out
+    assert not (tmp_path / "replay").exists()
