@@ -86,3 +86,12 @@ def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_p
     (tmp_path / "sweep").mkdir()
     shutil.copy(os.path.join(committed, "picks.json"), tmp_path / "sweep")
     assert read_picks(str(tmp_path), "action-space", ["dqn"]) == {"dqn": written["dqn"]["fields"]}
+
+
+def test_the_picks_tune_the_state_rows_only(tmp_path):
+    """The sweep is on state: a tuned study's pixel rows keep their recipe's learning rate."""
+    _write_picks(tmp_path, {"dqn": {"lr": 3e-3}, "vdn": {"lr": 3e-3}})
+    trained = [job["train"] for job in plan_jobs("headline", "quick", 1, str(tmp_path))
+               if job["kind"] == "train"]
+    assert {t["obs_type"]: t.get("lr") for t in trained} == {"state": 3e-3,
+                                                              "pixels_proprio": None}

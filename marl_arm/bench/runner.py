@@ -73,15 +73,18 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
               rows: tuple[str, ...] | None = None) -> list[dict]:
     """Every job of a study under a profile: each row once per seed, seed by seed (only the
     rows labelled `rows`, when given), then the baselines, on the env config of the learned rows
-    (`Study.baseline_envs`). A tuned study's rows train with the sweep's picks for their
-    algorithm, under the budget's fields and over the row's own (`bench.tuning`)."""
+    (`Study.baseline_envs`). A tuned study's rows on state train with the sweep's picks for
+    their algorithm, over the budget's fields and under the row's own (`bench.tuning`)."""
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
     runs_dir = os.path.join(out, study_name, "runs", profile)
     specs = [spec for spec in study.rows(profile) if rows is None or spec.label in rows]
-    picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in specs))) \
-        if study.tuned and profile in TUNED_PROFILES else {}
+    # the sweep tunes the state task: rows on pixels keep their own recipe
+    tuned = [spec for spec in specs if study.tuned and profile in TUNED_PROFILES
+             and {**budget.train, **spec.train}.get("obs_type", "state") == "state"]
+    picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in tuned))) \
+        if tuned else {}
     jobs = []
     # seed by seed: an interrupted study has every row at some seeds, not some rows at all of
     # them, and runs trained side by side (`workers`) share the machine's load across rows
@@ -92,7 +95,8 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
                          "seed": seed, "columns": spec.columns, "paper": spec.paper,
                          "train": {**shared_options_for(algo, budget.train),
-                                   **picks.get(algo, {}), **spec.train, "seed": seed,
+                                   **(picks.get(algo, {}) if spec in tuned else {}),
+                                   **spec.train, "seed": seed,
                                    "eval_seed": EVAL_SEED},
                          "final_episodes": budget.final_episodes,
                          "evaluations": dict(study.evaluations),

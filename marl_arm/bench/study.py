@@ -75,8 +75,8 @@ class Study:
             env fields on which the rows differ: one set of baselines per distinct config.
         exports: (file name, `make(groups) -> dict`) pairs, written as JSON beside the table
             (the sweep's `picks.json`).
-        tuned: whether its quick and paper runs train with the sweep's picks
-            (`bench.tuning`); state studies are, the sweep and the pixel studies are not.
+        tuned: whether its quick and paper runs on state train with the sweep's picks
+            (`bench.tuning`; the sweep is on state, so pixel rows keep their own recipe).
         evaluations: (name, env keywords) pairs: every run is also evaluated, on its budget's
             final episodes, in the training env changed by each (the headline's object sets).
     """

@@ -5,13 +5,13 @@ Each learner trains on the cube and on the training objects; every run is evalua
 cube, the training objects and the held-out test objects (200 episodes each under `quick`),
 so the README's headline is regenerated at the current commit by one command. The state
 learner is VDN, the learner of the earlier headline (`results/headline/`, trained with older
-code); the pixel learner is dqn with the pixel recipe's tray-camera row (image and
-proprioception, bfloat16 encoder: `pixel_recipe`).
+code); the pixel learner is dqn with a row of the pixel recipe (`PIXEL_ROW`: image and
+proprioception from the tray camera, random shift, 3-step returns, bfloat16 encoder).
 """
 from __future__ import annotations
 
 from marl_arm.bench.studies._shared import SMOKE, STATE, TASK
-from marl_arm.bench.studies.pixel_recipe import FAST
+from marl_arm.bench.studies.pixel_recipe import TRAY, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     ROW,
@@ -29,9 +29,13 @@ from marl_arm.bench.tables import (
 PAPER_SUCCESS, PAPER_STEPS = 0.9237, 32
 EVALUATIONS = (("cube", {"object_set": "cube"}), ("training objects", {"object_set": "train"}),
                ("test objects", {"object_set": "test"}))
-STATE_LEARNER, PIXEL_LEARNER = "vdn", "dqn"
-PIXELS = dict(obs_type="pixels_proprio", model="cnn", head="mlp", camera="tray",
-              precision=FAST)
+STATE_LEARNER = "vdn"
+# The pixel recipe's row the headline trains: the shift and 3-step returns on the tray camera
+# led the single-seed explorations (0.90 and 0.95 at 30,000-40,000 frames, decisions.md); the
+# ablation's verdicts are to confirm it.
+PIXEL_ROW = f"{TRAY}, shift 4, 3-step returns"
+PIXELS = row_training(PIXEL_ROW)
+PIXEL_LEARNER = PIXELS.pop("algo")
 _OBJECT_SETS = (("cube", "cube"), ("training objects", "train"))
 # frames per run: profile -> setting -> object set
 _FRAMES = {"smoke": {"state": {"cube": 200, "train": 200}, "pixels": {"cube": 200, "train": 200}},
@@ -92,7 +96,7 @@ _BUDGETS = {
 
 STUDY = Study(
     name="headline", title="The headline: the best learners against the paper's 92.37%",
-    budgets=_BUDGETS, rows=_rows, evaluations=EVALUATIONS,
+    tuned=True, budgets=_BUDGETS, rows=_rows, evaluations=EVALUATIONS,
     baseline_columns={"object_set": "trained_on"}, notes=(paper_note,),
     columns=(ROW, ("learner", column("algo")), ("observation", column("observation")),
              ("trained on", column("trained_on")), ("frames", column("frames")),

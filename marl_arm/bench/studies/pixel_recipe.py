@@ -58,6 +58,11 @@ def _rows(profile: str) -> list[RunSpec]:
     return list(_ROWS)
 
 
+def row_training(label: str) -> dict:
+    """The training fields of the row `label` (what another study trains as that recipe)."""
+    return dict(next(spec for spec in _ROWS if spec.label == label).train)
+
+
 QUICK_FRAMES = 40_000  # about 15 minutes a run two at a time on this 2-core machine (bfloat16)
 
 _BUDGETS = {
