@@ -28,14 +28,14 @@ def _point(algo: str, lr: float, n_steps: int, successes: list, minutes: float) 
             for seed, success in enumerate(successes)]
 
 
-def test_the_best_point_is_picked_and_a_tie_goes_to_the_faster():
-    rows = (_point("dqn", 3e-4, 1, [0.6, 0.6, 0.6], 2.0)
-            + _point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 3.0)
-            + _point("dqn", 1e-3, 3, [0.9 - PICK_TOLERANCE / 2] * 3, 2.5)  # tied, and faster
+def test_the_best_point_is_picked_and_a_tie_goes_to_the_first_in_the_grid():
+    rows = (_point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 2.0)
+            + _point("dqn", 3e-4, 1, [0.6, 0.6, 0.6], 2.0)
+            + _point("dqn", 3e-4, 3, [0.9 - PICK_TOLERANCE / 2] * 3, 9.0)  # tied, earlier
             + _point("vdn", 3e-3, 3, [0.5, 0.5, 0.5], 1.0)
             + _point("vdn", 3e-4, 1, [0.8, 0.8, 0.8], 9.0))
     picks = pick_configurations(group_rows(rows), GRID)
-    assert picks["dqn"]["fields"] == {"lr": 1e-3, "n_steps": 3}
+    assert picks["dqn"]["fields"] == {"lr": 3e-4, "n_steps": 3}  # not the slightly better one
     assert picks["vdn"]["fields"] == {"lr": 3e-4, "n_steps": 1}  # far better, though slower
     assert set(picks) == {"dqn", "vdn"}  # an algorithm without points gets no pick
 

@@ -22,8 +22,8 @@ PICKS_NAME = "picks.json"
 TUNED_PROFILES = ("quick", "paper")  # smoke and demo runs keep the defaults: no sweep needed
 PICK_TOLERANCE = 0.02  # success IQMs this close to the best count as a tie
 PICK_RULE = (f"each algorithm's grid point with the highest final success IQM; points within "
-             f"{PICK_TOLERANCE} of it count as tied, and the tie goes to the one with the "
-             f"shortest mean training time")
+             f"{PICK_TOLERANCE} of it count as tied, and the tie goes to the one first in the "
+             f"grid's order (the default learning rate and the cheaper knob value first)")
 # Where the committed sweep lives, for runs written elsewhere (`--out`) that have none.
 COMMITTED_RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "results")
@@ -32,21 +32,30 @@ COMMITTED_RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname
 def pick_configurations(groups: list[RowGroup], grid: dict) -> dict:
     """algo -> {"fields": {field: value}, "label", "success_iqm", "training_min"}: the point
     `PICK_RULE` chooses among the learned rows of each algorithm of `grid` (algo -> {field:
-    values}); a row's grid fields are read from its columns (missing: not swept there)."""
+    values}), taken in the grid's order; a row's grid fields are read from its columns
+    (missing: not swept there)."""
     picks = {}
     for algo, fields in grid.items():
-        points = [g for g in groups if g.kind == "learned" and g.columns.get("algo") == algo]
+        points = sorted((g for g in groups if g.kind == "learned"
+                         and g.columns.get("algo") == algo),
+                        key=lambda g: _grid_position(g.columns, fields))
         if not points:
             continue
         scores = [iqm(g.values("success_rate")) for g in points]  # no interval: a point each
         minutes = [float(np.mean(g.values("wall_s"))) / 60 for g in points]
-        tied = [k for k, score in enumerate(scores) if score >= max(scores) - PICK_TOLERANCE]
-        chosen = min(tied, key=lambda k: minutes[k])
+        # the first tied point: wall clock would be a noisier tie-break on a shared machine
+        chosen = next(k for k, score in enumerate(scores) if score >= max(scores) - PICK_TOLERANCE)
         columns = points[chosen].columns
         picks[algo] = {"fields": {f: _value(columns[f]) for f in fields if f in columns},
                        "label": points[chosen].label, "success_iqm": round(scores[chosen], 4),
                        "training_min": round(minutes[chosen], 2)}
     return picks
+
+
+def _grid_position(columns: dict, fields: dict) -> tuple:
+    """Where a row lies in the grid's order: the index of each of its field values."""
+    return tuple(values.index(_value(columns[f])) if f in columns and _value(columns[f])
+                 in values else len(values) for f, values in fields.items())
 
 
 def _value(cell):
