@@ -24,8 +24,8 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path):
     assert measured_rates(str(tmp_path)) == {("dqn", "state", "mlp", "float32"): (150.0, 2)}
     jobs = plan_jobs("replay", "smoke", 1, str(tmp_path))  # 4 dqn rows of 200 frames
     summary = plan_summary("replay", jobs, "smoke", str(tmp_path))
-    assert summary.splitlines()[0] == ("replay (smoke): 4 training runs (800 frames) and 3 "
-                                       "baseline evaluations")
+    assert summary.splitlines()[0].startswith("replay (smoke): 4 of 4 training runs to train "
+                                              "(800 frames;")
     assert "dqn, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured over 2 " \
            "committed runs" in summary
     jobs = plan_jobs("pixel-recipe", "smoke", 1, str(tmp_path))
@@ -35,5 +35,5 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path):
 
 def test_bench_plan_trains_nothing(tmp_path, capsys):
     cli_main(["bench", "replay", "--profile", "smoke", "--out", str(tmp_path), "--plan"])
-    assert "replay (smoke): 4 training runs" in capsys.readouterr().out
+    assert "replay (smoke): 4 of 4 training runs to train" in capsys.readouterr().out
     assert not (tmp_path / "replay").exists()

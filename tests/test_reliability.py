@@ -396,3 +396,16 @@ def test_a_study_refuses_a_run_directory_trained_with_another_config(tmp_path):
     with pytest.raises(ValueError, match="was trained with another config than row"):
         run_study("replay", BenchOptions(study="replay", profile="smoke", out=str(tmp_path)),
                   "test")
+
+
+def test_a_run_resumed_under_other_code_records_that_its_code_was_mixed(tmp_path):
+    from marl_arm.bench.jobs import STARTED_WITH_NAME, run_job
+    from marl_arm.provenance import code_hash
+
+    fresh, resumed = [next(j for j in plan_jobs("replay", "smoke", 1, str(tmp_path / name))
+                           if j["kind"] == "train") for name in ("fresh", "resumed")]
+    os.makedirs(resumed["run_dir"])
+    with open(os.path.join(resumed["run_dir"], STARTED_WITH_NAME), "w") as stream:
+        stream.write("0" * 64 + "\n")  # as if its first segment had run other code
+    assert run_job(fresh)["code_hash"] == code_hash("dqn")
+    assert run_job(resumed)["code_hash"] == f"mixed:{'0' * 12}+{code_hash('dqn')[:12]}"

@@ -48,11 +48,12 @@ def test_every_algorithm_gets_the_same_search_budget():
     assert SWEEP.budget("quick").seeds >= 3
 
 
-def _write_picks(out, picks: dict) -> None:
+def _write_picks(out, picks: dict, profile: str = "quick") -> None:
     (out / "sweep").mkdir(parents=True)
     fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1}
               for algo, chosen in picks.items()}
     (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
+    (out / "sweep" / "meta.json").write_text(json.dumps({"profile": profile}))
 
 
 def test_a_tuned_study_trains_with_the_picks_and_its_rows_own_fields_win(tmp_path):
@@ -68,9 +69,15 @@ def test_a_tuned_study_trains_with_the_picks_and_its_rows_own_fields_win(tmp_pat
 
 
 def test_a_tuned_study_without_a_pick_for_its_algorithm_is_refused(tmp_path):
-    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}})
-    with pytest.raises(ValueError, match=r"needs the sweep's picks for \['ppo'"):
-        read_picks(str(tmp_path), "action-space", ["dqn", "ppo"])
+    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}, "iql": {}})
+    with pytest.raises(ValueError, match=r"needs the sweep's picks for \['iql', 'ppo'\]"):
+        read_picks(str(tmp_path), "action-space", ["dqn", "ppo", "iql"])
+
+
+def test_the_picks_of_a_smoke_sweep_tune_nothing(tmp_path):
+    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}}, profile="smoke")
+    with pytest.raises(ValueError, match="comes from its 'smoke' profile"):
+        read_picks(str(tmp_path), "replay", ["dqn"])
 
 
 def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_path):
@@ -84,7 +91,8 @@ def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_p
     note = SWEEP.notes[-1](groups)
     assert note.startswith("Picks (") and all(f"{algo}: lr " in note for algo in GRID)
     (tmp_path / "sweep").mkdir()
-    shutil.copy(os.path.join(committed, "picks.json"), tmp_path / "sweep")
+    for name in ("picks.json", "meta.json"):
+        shutil.copy(os.path.join(committed, name), tmp_path / "sweep")
     assert read_picks(str(tmp_path), "action-space", ["dqn"]) == {"dqn": written["dqn"]["fields"]}
 
 

@@ -1,10 +1,11 @@
 """`marl-arm bench STUDY --plan`: what a study would run, and about how long it would take.
 
-The estimate divides each run's frames by the training frames per second that committed runs
-of the same learner and observation measured (`<out>/*/runs.jsonl` with its `meta.json`: the
-final row's frames over its wall clock, evaluations included; the median over runs), so it
-speaks for the machine those runs were trained on. A learner nothing measured yet is named
-as such, not guessed.
+The estimate divides each unfinished run's frames by the training frames per second that
+committed runs of the same learner and observation measured (`<out>/*/runs.jsonl` with its
+`meta.json`, else the repository's `results/`: the final row's frames over its training wall
+clock; the median over runs), so it speaks for the machine those runs were trained on and
+leaves out the final evaluations. A learner nothing measured yet is named as such, not
+guessed.
 """
 from __future__ import annotations
 
@@ -14,7 +15,9 @@ from collections import defaultdict
 
 import numpy as np
 
+from marl_arm.bench.jobs import is_finished
 from marl_arm.bench.records import RUNS_NAME, read_runs
+from marl_arm.bench.tuning import COMMITTED_RESULTS
 
 REPORT_FIELDS = ("algo", "obs_type", "model", "precision")  # what a run's speed depends on most
 
@@ -46,13 +49,15 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
     """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
     hours they would take at the measured rates."""
     trained = [job for job in jobs if job["kind"] == "train"]
+    left = [job for job in trained if not is_finished(job)]
     groups: dict = defaultdict(list)
-    for job in trained:
+    for job in left:
         groups[_key(job["train"])].append(job["train"]["frames"])
-    rates = measured_rates(out)
-    lines = [f"{study} ({profile}): {len(trained)} training runs "
-             f"({sum(sum(f) for f in groups.values()):,} frames) and "
-             f"{len(jobs) - len(trained)} baseline evaluations"]
+    # this --out's measurements first, the committed ones where it has none
+    rates = {**measured_rates(COMMITTED_RESULTS), **measured_rates(out)}
+    lines = [f"{study} ({profile}): {len(left)} of {len(trained)} training runs to train "
+             f"({sum(sum(f) for f in groups.values()):,} frames; a run in flight counted whole) "
+             f"and {len(jobs) - len(trained)} baseline evaluations"]
     hours, unknown = 0.0, []
     for key, frames in groups.items():
         name = ", ".join(str(value) for value in key)

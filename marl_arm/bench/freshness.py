@@ -29,28 +29,37 @@ def stale_reason(meta: dict, rows: list[dict] | None = None,
     the current code of every algorithm and of the metadata)."""
     results = [row for row in rows or () if row["kind"] in _RESULT_KINDS]
     if any(row.get("code_hash") for row in results):
-        hashes = {}  # algo (None for baselines) -> its current code's hash
-
-        def now(row: dict) -> str:
-            algo = row.get("algo") if row["kind"] == "final" else None
-            return current or hashes.setdefault(algo, code_hash(algo))
-
-        other = [row for row in results if row.get("code_hash") != now(row)]
+        hashes: dict = {}  # algo (None for baselines) -> its current code's hash
+        other = [row for row in results
+                 if row.get("code_hash") != (current or _current_hash(row, hashes))]
         if not other:
             return None
         labels = list(dict.fromkeys(row["label"] for row in other))
         was = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
         return (f"rows {', '.join(labels)} were trained with code {', '.join(was)}, not the "
                 f"current code of their algorithms; rerun them to make the table current")
-    current = current or code_hash()
-    trained = meta.get("code_hash")
+    trained, current = meta.get("code_hash"), current or code_hash()
     if trained is None:
         return (f"trained at commit {meta.get('git_commit')}, before code hashes were recorded; "
                 f"rerun it to make it current")
     if trained != current:
         return (f"trained with code {trained[:12]} (commit {meta.get('git_commit')}), the "
                 f"current code is {current[:12]}; rerun it to make it current")
+    if results:  # a later invocation's meta hash says nothing of runs that recorded none
+        return "its runs recorded no code hash; rerun it to make it current"
     return None
+
+
+def _current_hash(row: dict, hashes: dict) -> str:
+    """The current code hash of the algorithm of `row` ("unregistered" for an algorithm no
+    longer registered, which no run recorded)."""
+    algo = row.get("algo") if row["kind"] == "final" else None
+    if algo not in hashes:
+        try:
+            hashes[algo] = code_hash(algo)
+        except ValueError:
+            hashes[algo] = "unregistered"
+    return hashes[algo]
 
 
 def study_staleness(study_dir: str) -> str | None:

@@ -4,14 +4,17 @@ A job is a plain, picklable dict: a training run (`kind="train"`: one row of a s
 or a baseline row (`kind="baseline"`: one controller on one env configuration). Running it
 writes `result.json` in its directory, atomically, as its last act: a directory with that file is
 finished and is never run again; one without it is resumed from its checkpoint. The result
-records the `code_hash` of the training code that finished it (`marl_arm.bench.freshness`).
+records the `code_hash` of the training code that trained it (`marl_arm.bench.freshness`), or
+`mixed:...` when the run was resumed under other code than it started with.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 
 RESULT_NAME = "result.json"
+STARTED_WITH_NAME = "code_hash.txt"  # the code hash a run directory's first start ran
 
 
 def result_path(job: dict) -> str:
@@ -23,22 +26,33 @@ def is_finished(job: dict) -> bool:
 
 
 def config_differences(job: dict) -> list[str]:
-    """How the config a training job's directory was trained with (its `config.json`) differs
-    from the job's: `["lr: 0.0003 there, 0.001 here", ...]`, empty when it has none yet or the
-    same. A field the stored config lacks was added to the code after it, and counts at its
-    default (the behaviour before it existed)."""
+    """How what a training job's directory holds differs from what the job asks: its
+    `config.json` (`["lr: 0.0003 there, 0.001 here", ...]`) and, once finished, its final
+    evaluations' episodes and extra evaluations; empty when it holds nothing yet or the same.
+    A field the stored config lacks was added to the code after it, and counts at its default
+    (the behaviour before it existed)."""
     path = os.path.join(job["run_dir"], "config.json")
     if job["kind"] != "train" or not os.path.exists(path):
         return []
+    from marl_arm.atomic import json_safe
     from marl_arm.trainers import TrainConfig
 
     with open(path) as stream:
-        stored = TrainConfig.from_dict(json.load(stream)).to_dict()
-    stored = json.loads(json.dumps(stored))
-    wanted = json.loads(json.dumps(TrainConfig.from_options(**job["train"],
-                                                            out=job["run_dir"]).to_dict()))
-    return [f"{name}: {there!r} there, {here!r} here"
-            for name, there, here in _differences(stored, wanted) if name != "out"]
+        try:
+            stored = TrainConfig.from_dict(json.load(stream)).to_dict()
+        except (TypeError, ValueError) as error:  # a field this code no longer has
+            return [f"config.json: {error}"]
+    stored, wanted = (json_safe(config) for config in (
+        stored, TrainConfig.from_options(**job["train"], out=job["run_dir"]).to_dict()))
+    differences = [f"{name}: {there!r} there, {here!r} here"
+                   for name, there, here in _differences(stored, wanted) if name != "out"]
+    if is_finished(job):
+        result = read_result(job)
+        finals = (result["final"].get("episodes"), sorted(result.get("evaluations", {})))
+        asked = (job["final_episodes"], sorted(job.get("evaluations", {})))
+        if finals != asked:
+            differences.append(f"final episodes and evaluations: {finals} there, {asked} here")
+    return differences
 
 
 def _differences(stored: dict, wanted: dict, prefix: str = ""):
@@ -71,15 +85,38 @@ def run_job(job: dict, wait: bool = True) -> dict:
         if is_finished(job):  # checked under the claim: another invocation may have run it
             return read_result(job)
         from marl_arm.atomic import write_json_atomic
-        from marl_arm.provenance import code_hash
 
-        # before the work: an edit while it runs makes it stale
-        trained_with = code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
-        result = _train(job) if job["kind"] == "train" else _baseline(job)
-        write_json_atomic(result_path(job), {**result, "code_hash": trained_with})
+        trained_with = _trained_with(job)
+        result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
+                  "code_hash": trained_with}
+        write_json_atomic(result_path(job), result)
         return result
     finally:
         owner.release()
+
+
+@functools.lru_cache(maxsize=None)
+def _process_code_hash(algo: str | None) -> str:
+    """`code_hash(algo)` as this process first read it: the files it imported then, not
+    whatever a checkout put on disk since (a worker process runs many jobs)."""
+    from marl_arm.provenance import code_hash
+
+    return code_hash(algo)
+
+
+def _trained_with(job: dict) -> str:
+    """The code hash a job's result records: this process's, or "mixed:..." when the run was
+    started under other code and resumed (its checkpoint came from that code)."""
+    current = _process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
+    path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
+    if not os.path.exists(path):
+        from marl_arm.atomic import write_text_atomic
+
+        write_text_atomic(path, current + "\n")
+        return current
+    with open(path) as stream:
+        started = stream.read().strip()
+    return current if started == current else f"mixed:{started[:12]}+{current[:12]}"
 
 
 def _train(job: dict) -> dict:

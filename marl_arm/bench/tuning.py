@@ -77,6 +77,15 @@ def picks_path(out: str) -> str:
     return here if os.path.exists(here) or not os.path.exists(committed) else committed
 
 
+def _sweep_profile(sweep_dir: str) -> str | None:
+    """The profile the sweep in `sweep_dir` was run under (its `meta.json`), or None."""
+    path = os.path.join(sweep_dir, "meta.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as stream:
+        return json.load(stream).get("profile")
+
+
 def read_picks(out: str, study: str, algos: list[str]) -> dict:
     """algo -> the training fields the sweep picked, for each of `algos`; a `ValueError` when
     the sweep has no picks or lacks one of them. Says on stderr which sweep they come from, and
@@ -87,12 +96,19 @@ def read_picks(out: str, study: str, algos: list[str]) -> dict:
     if not os.path.exists(path):
         raise ValueError(f"study {study!r} trains with the sweep's picks and there is no {path}: "
                          f"run `marl-arm bench sweep --profile quick` first")
+    profile = _sweep_profile(os.path.dirname(path))
+    if profile not in TUNED_PROFILES:
+        raise ValueError(f"study {study!r} trains with the sweep's picks, and {path} comes from "
+                         f"its {profile!r} profile: rerun the sweep under one of "
+                         f"{TUNED_PROFILES}")
     with open(path) as stream:
         picks = json.load(stream)["picks"]
-    missing = sorted(set(algos) - set(picks))
+    missing = sorted(algo for algo in set(algos)
+                     if algo not in picks or not picks[algo]["fields"])
     if missing:
         raise ValueError(f"study {study!r} needs the sweep's picks for {missing}; {path} has "
-                         f"{sorted(picks)}: rerun the sweep with them")
+                         f"{sorted(a for a in picks if picks[a]['fields'])}: rerun the sweep "
+                         f"with them")
     stale = study_staleness(os.path.dirname(path))
     print(f"marl-arm bench: {study} trains with the picks of {path}"
           + (f" (stale: {stale})" if stale else ""), file=sys.stderr)

@@ -27,12 +27,13 @@ from marl_arm.bench.studies import (
 )
 from marl_arm.bench.study import PROFILES, Study, check_profile
 
+# In `bench all`'s order: the sweep first, since the tuned studies train with its picks.
 STUDIES: dict[str, Study] = {study.name: study for study in (
+    sweep.STUDY,
     depth.STUDY,
     action_space.STUDY,
     replay.STUDY,
     joints.STUDY,
-    sweep.STUDY,
     pixels.STUDY,
     pixel_recipe.STUDY,
     headline.STUDY,
