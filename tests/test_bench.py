@@ -291,6 +291,12 @@ def test_each_run_says_whether_it_was_trained_with_the_current_code():
     reason = stale_reason(meta, fresh + [swapped, row("ppo", "final", None, "ppo")])
     assert reason.startswith("rows vdn, ppo were trained with code ")
     assert "unrecorded" in reason
+    # a later invocation's meta carries today's hash; its runs, trained before, carry none
+    current_meta = {"code_hash": code_hash(), "git_commit": "abc"}
+    assert "recorded no code hash" in stale_reason(current_meta, [row("dqn", "final", None)])
+    assert stale_reason(current_meta, []) is None
+    gone = row("gone", "final", "1" * 64, "no-such-algo")  # no longer registered: stale
+    assert stale_reason(meta, fresh + [gone]).startswith("rows gone were trained")
 
 
 def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
