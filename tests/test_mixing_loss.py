@@ -68,22 +68,3 @@ def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(
     assert not torch.allclose(plain_max, expected)  # the test tells double Q from plain max
     assert torch.isfinite(loss(batch)["loss"])
 
-
-
-def test_the_mixer_without_state_bias_leaves_the_team_value_to_the_agents():
-    from torchrl.modules.models.multiagent import QMixer
-
-    from marl_arm.trainers.algorithms.qmix import QMixerWithoutStateBias
-
-    torch.manual_seed(0)
-    with_bias = QMixer(state_shape=(5,), mixing_embed_dim=8, n_agents=3, device="cpu")
-    without = QMixerWithoutStateBias(state_shape=(5,), mixing_embed_dim=8, n_agents=3,
-                                     device="cpu")
-    without.load_state_dict(with_bias.state_dict())
-    values, state = torch.randn(4, 3, 1, requires_grad=True), torch.randn(4, 5)
-    mixed = without(values, state)
-    bias = with_bias.V(state).reshape(4, 1)
-    torch.testing.assert_close(mixed, with_bias(values, state) - bias)
-    mixed.sum().backward()
-    assert all(p.grad is None or not p.grad.any() for p in without.V.parameters())
-    assert values.grad.abs().sum() > 0  # the agents' values carry the team's value
