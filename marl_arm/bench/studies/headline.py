@@ -50,7 +50,8 @@ def _rows(profile: str) -> list[RunSpec]:
     for setting, algo, observation, fields in (
             ("state", STATE_LEARNER, "state", STATE),
             ("pixels", PIXEL_LEARNER, "image + proprioception", PIXELS)):
-        for trained_on, object_set in _OBJECT_SETS:
+        # smoke: the cube rows only (the tests' time; every run is still evaluated on all sets)
+        for trained_on, object_set in _OBJECT_SETS[:1] if profile == "smoke" else _OBJECT_SETS:
             frames = _FRAMES[profile][setting][object_set]
             rows.append(RunSpec(
                 f"{algo}, {observation}, {trained_on}",
