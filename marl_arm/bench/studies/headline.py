@@ -55,8 +55,8 @@ def _rows(profile: str) -> list[RunSpec]:
             frames = _FRAMES[profile][setting][object_set]
             rows.append(RunSpec(
                 f"{algo}, {observation}, {trained_on}",
-                {"algo": algo, "observation": observation, "trained_on": trained_on,
-                 "frames": frames},
+                {"algo": algo, "observation": observation, "trained_on": object_set,
+                 "frames": frames},  # the object set's name, as the baseline rows give it
                 dict(algo=algo, **fields, object_set=object_set, frames=frames,
                      eval_every=frames if profile == "smoke" else frames // 4,
                      buffer_size=frames)))
