@@ -96,9 +96,13 @@ def _plot(args: argparse.Namespace) -> None:
     from marl_arm.bench.studies import STUDIES, get_study
 
     for study in (list(STUDIES) if args.study == "all" else [get_study(args.study).name]):
-        regenerate(os.path.join(args.out, study))
-        print(f"{study}: {os.path.join(args.out, study, 'table.md')}, plots/"
-              + _staleness(os.path.join(args.out, study)))
+        study_dir = os.path.join(args.out, study)
+        if args.study == "all" and not os.path.exists(os.path.join(study_dir, "meta.json")):
+            print(f"{study}: not run yet (no {os.path.join(study_dir, 'meta.json')})")
+            continue
+        regenerate(study_dir)
+        print(f"{study}: {os.path.join(study_dir, 'table.md')}, plots/"
+              + _staleness(study_dir))
 
 
 def _staleness(study_dir: str) -> str:

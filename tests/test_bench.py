@@ -365,3 +365,15 @@ def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
         assert same["episode_successes"] == row["episode_successes"]
     table = (smoke / "headline" / "table.md").read_text()
     assert "Against the paper's 92.37%" in table and "success, test objects" in table
+
+
+def test_plot_all_redraws_the_studies_that_ran_and_names_the_others(tmp_path, capsys):
+    study_dir = tmp_path / "replay"
+    study_dir.mkdir()
+    for name in ("runs.jsonl", "meta.json"):
+        shutil.copy(os.path.join(REPO, "results", "replay", name), study_dir)
+    cli_main(["plot", "all", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert f"replay: {study_dir / 'table.md'}, plots/" in out
+    assert f"headline: not run yet (no {tmp_path / 'headline' / 'meta.json'})" in out
+    assert (study_dir / "table.md").exists() and not (tmp_path / "headline").exists()
