@@ -6,9 +6,9 @@ image alone (the small CNN, its linear head, the default camera); a hidden layer
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
 returns. Every row runs its encoder in bfloat16 but the last, the float32 control of the tray
-row, which measures what bfloat16 costs in success and gains in speed. The policy that is
-evaluated sees the image (and, where the row says so, the proprioception); no row reads the
-object's pose.
+row, which measures what bfloat16 costs in success (its speed is measured side by side, in
+`results/speed/precision/`). The policy that is evaluated sees the image (and, where the row
+says so, the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
 
@@ -85,8 +85,10 @@ STUDY = Study(
         Finding("tray camera", TRAY, "image + proprioception"),
         Finding("random shift", f"{TRAY}, shift 4", TRAY),
         Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4"),
-        Finding("bfloat16 encoder, success", TRAY, f"{TRAY}, float32"),
-        Finding("bfloat16 encoder, speed", TRAY, f"{TRAY}, float32", "frames_per_s")),),
+        Finding("bfloat16 encoder, success", TRAY, f"{TRAY}, float32")),
+        # its speed is measured side by side (`benchmarks/train_profile.py --precisions`), not
+        # from these runs, which train at whatever load the machine has at the time
+        lambda groups: "bfloat16's speed: `results/speed/precision/` (measured side by side)."),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
              ("shift (px)", column("shift")), ("n-step", column("n_steps")),
