@@ -75,7 +75,7 @@ def markdown(record: dict) -> str:
              "no-grad forwards, a forward and backward, an Adam step.", "",
              "| model | precision | median s per update | vs float32 |", "|---|---|---|---|"]
     for row in record["rows"]:
-        ratio = reference.get(row["model"])
+        ratio = reference.get(row["model"]) if row["precision"] != "float32" else None
         lines.append(f"| {row['model']} | {row['precision']} | {row['median_s']:.3f} | "
                      + (f"{ratio / row['median_s']:.2f}x faster |" if ratio else "– |"))
     return "\n".join(lines) + "\n"
