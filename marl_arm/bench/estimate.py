@@ -9,6 +9,7 @@ guessed.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 from collections import defaultdict
@@ -23,8 +24,16 @@ REPORT_FIELDS = ("algo", "obs_type", "model", "precision")  # what a run's speed
 
 
 def _key(train: dict) -> tuple:
-    defaults = {"obs_type": "state", "model": "mlp", "precision": "float32"}
-    return tuple(train.get(field, defaults.get(field)) for field in REPORT_FIELDS)
+    """`REPORT_FIELDS` of a run's flat training options, a missing one at `TrainConfig`'s
+    default."""
+    return tuple(train.get(field, _training_defaults()[field]) for field in REPORT_FIELDS)
+
+
+@functools.cache
+def _training_defaults() -> dict:
+    from marl_arm.trainers import TrainConfig
+
+    return TrainConfig().to_options()
 
 
 def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
