@@ -335,6 +335,21 @@ def test_two_bench_invocations_share_the_work(tmp_path):
     assert {run_dir: os.stat(os.path.join(run_dir, "result.json")).st_mtime_ns
             for run_dir in results} == results
 
+    # what a commit keeps of the study (.gitignore: each run's result.json, no checkpoint or
+    # config.json) is a finished study on another machine
+    landed = tmp_path / "landed"
+    shutil.copytree(shared / "joints", landed / "joints", ignore=lambda folder, names: [
+        name for name in names if os.path.isfile(os.path.join(folder, name))
+        and os.path.basename(os.path.dirname(os.path.dirname(folder))) == "runs"
+        and name != "result.json"])
+    there = run_study("joints", BenchOptions(study="joints", profile="smoke", out=str(landed)),
+                      "landed")
+    assert there["invocations"][-1]["execution"]["jobs_run_this_invocation"] == 0
+    from test_bench import _comparable_cells, _comparable_rows
+
+    assert _comparable_rows(landed / "joints") == _comparable_rows(alone / "joints")
+    assert _comparable_cells(landed / "joints") == _comparable_cells(alone / "joints")
+
 
 def _assert_same_study(one, other) -> None:
     from test_bench import _comparable_cells, _comparable_rows
@@ -396,6 +411,26 @@ def test_a_study_refuses_a_run_directory_trained_with_another_config(tmp_path):
     with pytest.raises(ValueError, match="was trained with another config than row"):
         run_study("replay", BenchOptions(study="replay", profile="smoke", out=str(tmp_path)),
                   "test")
+    # a directory as committed holds its result.json only: the result's config is compared
+    os.remove(os.path.join(job["run_dir"], "config.json"))
+    with open(os.path.join(job["run_dir"], "result.json"), "w") as stream:
+        json.dump({"config": {**config, "lr": 0.5},
+                   "final": {"episodes": job["final_episodes"]}}, stream)
+    assert config_differences(job) == ["lr: 0.5 there, 0.0003 here"]
+
+
+@pytest.mark.skipif(not os.path.isdir(os.path.join(REPO, ".git")), reason="not a git checkout")
+def test_git_keeps_a_studys_results_and_each_runs_result_only():
+    """A study's runs land as their result.json (a study resumes from what was committed); their
+    checkpoints, configs and metrics, and the demo's runs/, stay out."""
+    kept = ["results/replay/table.md", "results/replay/runs/quick/dqn-seed0/result.json"]
+    left = ["results/replay/runs/quick/dqn-seed0/checkpoint.pt",
+            "results/replay/runs/quick/dqn-seed0/config.json",
+            "results/replay/runs/quick/dqn-seed0/tensorboard/events",
+            "runs/demo/action-space/runs/demo/dqn-seed0/result.json"]
+    ignored = subprocess.run(["git", "check-ignore", "--no-index", *kept, *left], cwd=REPO,
+                             capture_output=True, text=True).stdout.split()
+    assert ignored == left
 
 
 def test_a_run_resumed_under_other_code_records_that_its_code_was_mixed(tmp_path):

@@ -27,21 +27,20 @@ def is_finished(job: dict) -> bool:
 
 def config_differences(job: dict) -> list[str]:
     """How what a training job's directory holds differs from what the job asks: its
-    `config.json` (`["lr: 0.0003 there, 0.001 here", ...]`) and, once finished, its final
+    config (`["lr: 0.0003 there, 0.001 here", ...]`) and, once finished, its final
     evaluations' episodes and extra evaluations; empty when it holds nothing yet or the same.
     A field the stored config lacks was added to the code after it, and counts at its default
     (the behaviour before it existed)."""
-    path = os.path.join(job["run_dir"], "config.json")
-    if job["kind"] != "train" or not os.path.exists(path):
+    stored_config = _stored_config(job) if job["kind"] == "train" else None
+    if stored_config is None:
         return []
     from marl_arm.atomic import json_safe
     from marl_arm.trainers import TrainConfig
 
-    with open(path) as stream:
-        try:
-            stored = TrainConfig.from_dict(json.load(stream)).to_dict()
-        except (TypeError, ValueError) as error:  # a field this code no longer has
-            return [f"config.json: {error}"]
+    try:
+        stored = TrainConfig.from_dict(stored_config).to_dict()
+    except (TypeError, ValueError) as error:  # a field this code no longer has
+        return [f"its stored config: {error}"]
     stored, wanted = (json_safe(config) for config in (
         stored, TrainConfig.from_options(**job["train"], out=job["run_dir"]).to_dict()))
     differences = [f"{name}: {there!r} there, {here!r} here"
@@ -53,6 +52,16 @@ def config_differences(job: dict) -> list[str]:
         if finals != asked:
             differences.append(f"final episodes and evaluations: {finals} there, {asked} here")
     return differences
+
+
+def _stored_config(job: dict) -> dict | None:
+    """The config a job's directory was trained with: its `config.json`, or, in a directory that
+    holds only its `result.json` (as committed: checkpoints are not), the result's copy."""
+    path = os.path.join(job["run_dir"], "config.json")
+    if os.path.exists(path):
+        with open(path) as stream:
+            return json.load(stream)
+    return read_result(job)["config"] if is_finished(job) else None
 
 
 def _differences(stored: dict, wanted: dict, prefix: str = ""):

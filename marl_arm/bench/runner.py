@@ -2,6 +2,7 @@
 
     results/<study>/
         runs/<profile>/<job>/   one directory per job: config, metrics, checkpoint, result.json
+                            (git keeps result.json only: a study resumes from what landed)
         runs.jsonl          one row per run and evaluation point (written with the table;
                             runs.partial.jsonl holds the rows so far while a study runs)
         meta.json           profile, seeds, budgets, machine, versions, git commit
