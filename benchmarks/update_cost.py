@@ -68,7 +68,10 @@ def markdown(record: dict) -> str:
                  if row["precision"] == "float32"}
     lines = ["# One Q-learning update of an image encoder", "",
              f"`{record['command']}` on {record['machine']['cpu']} "
-             f"({record['machine']['usable_cores']} cores), commit `{record['git_commit']}`, "
+             f"({record['machine']['usable_cores']} cores, "
+             f"{record['machine'].get('cpu_capability') or '?'}, bfloat16 in hardware: "
+             f"{'yes' if record['machine'].get('bfloat16_native') else 'no'}), "
+             f"commit `{record['git_commit']}`, "
              f"{record['utc']}, torch {record['versions']['torch']}, one thread. "
              f"{record['note']}".rstrip(), "",
              f"Batch {record['batch']} of 64x64 images, {record['reps']} interleaved rounds: two "
@@ -77,8 +80,13 @@ def markdown(record: dict) -> str:
     for row in record["rows"]:
         ratio = reference.get(row["model"]) if row["precision"] != "float32" else None
         lines.append(f"| {row['model']} | {row['precision']} | {row['median_s']:.3f} | "
-                     + (f"{ratio / row['median_s']:.2f}x faster |" if ratio else "– |"))
+                     + (_speed_ratio(ratio, row["median_s"]) if ratio else "– |"))
     return "\n".join(lines) + "\n"
+
+
+def _speed_ratio(reference_s: float, seconds: float) -> str:
+    ratio = reference_s / seconds
+    return f"{ratio:.2f}x faster |" if ratio >= 1 else f"{1 / ratio:.2f}x slower |"
 
 
 def main() -> None:

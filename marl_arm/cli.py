@@ -56,10 +56,17 @@ def _config_from(args: argparse.Namespace, config_class, skip=("command", "run")
 
 
 def _train(args: argparse.Namespace) -> None:
+    import torch
+
+    from marl_arm.provenance import bfloat16_native
     from marl_arm.trainers import TrainConfig, Trainer
     from marl_arm.trainers.train_options import given_options
 
     config = TrainConfig.from_options(**given_options(args, exclude=("resume",)))
+    if config.precision == "bfloat16" and config.device == "cpu" and not bfloat16_native():
+        print(f"marl-arm train: warning: this CPU ({torch.backends.cpu.get_cpu_capability()}) "
+              "has no bfloat16 instructions (AVX-512 BF16 or AMX): --precision bfloat16 is "
+              "emulated there, several times slower than float32", file=sys.stderr)
     final = Trainer(config, resume=args.resume).run()
     print(_format_eval(final))
 

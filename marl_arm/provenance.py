@@ -13,7 +13,9 @@ PACKAGES = ("marl-arm", "pybullet", "numpy", "gymnasium", "pettingzoo", "torch",
 
 
 def machine_info() -> dict:
-    """CPU model, logical cores, memory (GiB), OS and Python of this machine."""
+    """CPU model, its widest vector instructions torch uses (`cpu_capability`: "AVX2",
+    "AVX512", ...; a bfloat16 encoder is fast only with AVX-512 BF16 or AMX, `bfloat16_native`),
+    logical cores, memory (GiB), OS and Python of this machine."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as stream:
@@ -24,9 +26,24 @@ def machine_info() -> dict:
     memory_gib = None
     if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         memory_gib = round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1)
-    return {"cpu": cpu, "logical_cores": os.cpu_count(),
+    try:  # the reference venv (benchmarks/reference_kukadiverse.py) has no torch
+        import torch
+    except ImportError:
+        capability, native = None, None
+    else:
+        capability, native = torch.backends.cpu.get_cpu_capability(), bfloat16_native()
+    return {"cpu": cpu, "cpu_capability": capability, "bfloat16_native": native,
+            "logical_cores": os.cpu_count(),
             "usable_cores": len(os.sched_getaffinity(0)), "memory_gib": memory_gib,
             "os": platform.platform(), "python": platform.python_version()}
+
+
+def bfloat16_native() -> bool:
+    """Whether this CPU computes bfloat16 in hardware (AVX-512 BF16 or AMX); without it,
+    oneDNN emulates it, several times slower than float32 (decisions.md)."""
+    import torch
+
+    return bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())
 
 
 def package_versions() -> dict:

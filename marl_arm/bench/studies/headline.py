@@ -6,7 +6,7 @@ cube, the training objects and the held-out test objects (200 episodes each unde
 so the README's headline is regenerated at the current commit by one command. The state
 learner is VDN, the learner of the earlier headline (`results/headline/`, trained with older
 code); the pixel learner is dqn with a row of the pixel recipe (`PIXEL_ROW`: image and
-proprioception from the tray camera, random shift, 3-step returns, bfloat16 encoder).
+proprioception from the tray camera, random shift, 3-step returns).
 """
 from __future__ import annotations
 

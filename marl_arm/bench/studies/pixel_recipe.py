@@ -5,10 +5,11 @@ One row per ingredient, each on top of the row before it, all at the same budget
 image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
-returns. Every row runs its encoder in bfloat16 but the last, the float32 control of the tray
-row, which measures what bfloat16 costs in success (its speed is measured side by side, in
-`results/speed/precision/`). The policy that is evaluated sees the image (and, where the row
-says so, the proprioception); no row reads the object's pose.
+returns. Every row computes in float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x
+faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
+EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
+machines it resumes on. The policy that is evaluated sees the image (and, where the row says so,
+the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
 
@@ -26,31 +27,27 @@ from marl_arm.bench.tables import (
 )
 from marl_arm.bench.verdicts import Finding, verdict_note
 
-FAST = "bfloat16"  # every row's encoder arithmetic but the control's (1.6x dqn's frames/s)
 
-
-def _spec(label: str, proprio: bool, head: str, camera: str, shift: int, n_steps: int = 1,
-          precision: str = FAST) -> RunSpec:
+def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
+          n_steps: int = 1) -> RunSpec:
     """One row: dqn with the small CNN on the image (and, with `proprio`, the arm's
-    proprioception), its head, camera, random shift in pixels, n-step returns and encoder
-    precision."""
+    proprioception), its head, camera, random shift in pixels and n-step
+    returns."""
     columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
-               "camera": camera, "shift": shift, "n_steps": n_steps, "precision": precision}
+               "camera": camera, "shift": shift, "n_steps": n_steps}
     train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
-                 head=head, camera=camera, augment_pad=shift, n_steps=n_steps,
-                 precision=precision)
+                 head=head, camera=camera, augment_pad=shift, n_steps=n_steps)
     return RunSpec(label, columns, train)
 
 
 TRAY = "image + proprioception, tray camera"
-_ROWS = [  # each ingredient on top of the row before it; the last two are the controls' pairs
+_ROWS = [  # each ingredient on top of the row before it
     _spec("image", False, "linear", "wide", 0),
     _spec("image, hidden-layer head", False, "mlp", "wide", 0),
     _spec("image + proprioception", True, "mlp", "wide", 0),
     _spec(TRAY, True, "mlp", "tray", 0),
     _spec(f"{TRAY}, shift 4", True, "mlp", "tray", 4),
     _spec(f"{TRAY}, shift 4, 3-step returns", True, "mlp", "tray", 4, n_steps=3),
-    _spec(f"{TRAY}, float32", True, "mlp", "tray", 0, precision="float32"),
 ]
 
 
@@ -63,7 +60,7 @@ def row_training(label: str) -> dict:
     return dict(next(spec for spec in _ROWS if spec.label == label).train)
 
 
-QUICK_FRAMES = 40_000  # about 15 minutes a run two at a time on this 2-core machine (bfloat16)
+QUICK_FRAMES = 40_000
 
 _BUDGETS = {
     "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
@@ -84,13 +81,9 @@ STUDY = Study(
         Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
         Finding("tray camera", TRAY, "image + proprioception"),
         Finding("random shift", f"{TRAY}, shift 4", TRAY),
-        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4"),
-        Finding("bfloat16 encoder, success", TRAY, f"{TRAY}, float32")),
-        # its speed is measured side by side (`benchmarks/train_profile.py --precisions`), not
-        # from these runs, which train at whatever load the machine has at the time
-        lambda groups: "bfloat16's speed: `results/speed/precision/` (measured side by side)."),
+        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4")),),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
              ("shift (px)", column("shift")), ("n-step", column("n_steps")),
-             ("precision", column("precision")), SUCCESS,
+             SUCCESS,
              STEPS, TRAIN_MIN, FRAMES_PER_S, FRAMES_TO, SEEDS))
