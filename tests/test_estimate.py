@@ -19,7 +19,8 @@ def _committed_study(out, rate_dqn: float) -> None:
     (study / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
 
 
-def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path):
+def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, monkeypatch):
+    monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
     _committed_study(tmp_path, rate_dqn=100.0)
     assert measured_rates(str(tmp_path)) == {("dqn", "state", "mlp", "float32"): (150.0, 2)}
     jobs = plan_jobs("replay", "smoke", 1, str(tmp_path))  # 4 dqn rows of 200 frames
