@@ -360,6 +360,30 @@ def _assert_same_study(one, other) -> None:
     assert len(meta["invocations"]) == 2  # both invocations recorded, neither lost
 
 
+def test_a_killed_bench_takes_its_worker_processes_with_it(tmp_path):
+    """Killed, `marl-arm bench --workers 2` leaves no worker training on, orphaned, holding
+    its job and a core (their runs resume from their checkpoints next time)."""
+    import psutil
+
+    bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
+                              "--profile", "smoke", "--workers", "2", "--out", str(tmp_path)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, workers = time.monotonic() + 120, []
+    try:
+        while len(workers) < 2:
+            assert bench.poll() is None and time.monotonic() < deadline
+            time.sleep(0.1)
+            workers = [child for child in psutil.Process(bench.pid).children()
+                       if "spawn_main" in " ".join(child.cmdline())]
+    finally:
+        bench.kill()
+        bench.wait()
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    for orphan in alive:
+        orphan.kill()
+    assert not alive
+
+
 def test_a_forked_child_does_not_keep_a_killed_holders_claim(tmp_path):
     """A collector's forked workers inherit the lock file; the claim still dies with its holder."""
     child_pid = tmp_path / "child.pid"

@@ -206,7 +206,8 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                             initializer=_exit_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(run_job, job, wait_for_holder): job
                    for job in jobs}
         while futures:
@@ -214,6 +215,24 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
             for future in done:
                 busy = _busy_or_none(future.result)
                 yield futures.pop(future), busy
+
+
+def _exit_with_parent(parent: int) -> None:
+    """In a worker process: be sent SIGTERM when the invocation that started it dies (Linux).
+
+    Otherwise a killed `marl-arm bench` leaves its workers training on, orphaned, holding their
+    jobs' claims and the machine's cores; killed with it, a worker's run resumes from its last
+    checkpoint at the next invocation, as any killed run does.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+    if os.getppid() != parent:  # `parent` died before the call took effect
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _execute_ray(jobs: list[dict], options: BenchOptions, wait_for_holder: bool):
