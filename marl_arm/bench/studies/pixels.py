@@ -1,7 +1,19 @@
-"""`pixels` (beyond the paper): every action-space algorithm on pixels with the small CNN."""
+"""`pixels` (beyond the paper): every action-space algorithm on the camera image with the pixel
+recipe, so that single, vectorized and joint-as-agent control are compared where the paper made
+its claims.
+
+Every row trains the recipe of the headline's pixel row (`headline.PIXEL_ROW`: the small CNN on
+the image and the arm's proprioception from the tray camera, a hidden-layer head, DrQ's random
+shift of 4 pixels) with 3-step returns where the learner has them (the Q-learners; the PPO
+learners have GAE instead); a row's critic or mixer reads `state()` where its algorithm does
+(MAPPO, QMIX), as in training only; the policies evaluated see the image and the
+proprioception.
+"""
 from __future__ import annotations
 
 from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, SMOKE, TASK, scheme
+from marl_arm.bench.studies.headline import PIXEL_ROW
+from marl_arm.bench.studies.pixel_recipe import QUICK_FRAMES, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     FRAMES_PER_S,
@@ -20,18 +32,26 @@ from marl_arm.bench.verdicts import Finding, verdict_note
 _ALGOS = {"smoke": ("dqn", "mappo"), "quick": ACTION_SPACE_ALGOS, "paper": ACTION_SPACE_ALGOS}
 
 
+RECIPE = {k: v for k, v in row_training(PIXEL_ROW).items() if k != "algo"}
+
+
 def _rows(profile: str) -> list[RunSpec]:
-    return [RunSpec(algo, {"scheme": scheme(algo), "model": "cnn"},
-                    dict(algo=algo, obs_type="pixels", model="cnn"))
-            for algo in _ALGOS[profile]]
+    from marl_arm.trainers.config import shared_options_for
+
+    rows = []
+    for algo in _ALGOS[profile]:
+        train = {**shared_options_for(algo, RECIPE), "algo": algo}
+        rows.append(RunSpec(algo, {"scheme": scheme(algo), "model": train["model"],
+                                   "n_steps": train.get("n_steps", "–")}, train))
+    return rows
 
 
 _BUDGETS = {
     "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
                     train={**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}),
-    "quick": Budget(seeds=3, final_episodes=50, baseline_episodes=100,
-                    train=dict(TASK, frames=5000, eval_every=1250, eval_episodes=10,
-                               buffer_size=5000)),
+    "quick": Budget(seeds=5, final_episodes=100, baseline_episodes=100,
+                    train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
+                               eval_episodes=20, buffer_size=QUICK_FRAMES)),
     "paper": Budget(seeds=5, final_episodes=100, baseline_episodes=200,
                     train=dict(TASK, frames=200_000, eval_every=20_000, eval_episodes=20,
                                buffer_size=50_000)),
@@ -42,6 +62,7 @@ STUDY = Study(
     notes=(verdict_note(Finding("Table 2 on pixels, success", "dqn", "ppo"),
                         Finding("one agent or one per joint on pixels", "dqn", "vdn")),),
     columns=(ROW, ("scheme", column("scheme")), ("model", column("model")),
+             ("n-step", column("n_steps")),
              ("parameters (M)", learned("parameters", 1e6, 3)), SUCCESS, STEPS,
              ("policy ms/step", learned("policy_ms_per_step", 1, 2, median)), TRAIN_MIN,
              FRAMES_PER_S, FRAMES_TO, SEEDS))
