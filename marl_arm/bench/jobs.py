@@ -3,9 +3,10 @@
 A job is a plain, picklable dict: a training run (`kind="train"`: one row of a study, one seed)
 or a baseline row (`kind="baseline"`: one controller on one env configuration). Running it
 writes `result.json` in its directory, atomically, as its last act: a directory with that file is
-finished and is never run again; one without it is resumed from its checkpoint. The result
-records the `code_hash` of the training code that trained it (`marl_arm.bench.freshness`), or
-`mixed:...` when the run was resumed under other code than it started with.
+finished and is never run again; one without it is resumed from its checkpoint, unless another
+study's finished run is the same run (`marl_arm.bench.reuse`). The result records the
+`code_hash` of the training code that trained it (`marl_arm.bench.freshness`), or `mixed:...`
+when the run was resumed under other code than it started with.
 """
 from __future__ import annotations
 
@@ -95,6 +96,13 @@ def run_job(job: dict, wait: bool = True) -> dict:
             return read_result(job)
         from marl_arm.atomic import write_json_atomic
 
+        if job["kind"] == "train":  # a run another study trained the same way is not retrained
+            from marl_arm.bench.reuse import derive_result
+
+            derived = derive_result(job, _process_code_hash(job["train"]["algo"]))
+            if derived is not None:
+                write_json_atomic(result_path(job), derived)
+                return derived
         trained_with = _trained_with(job)
         result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
                   "code_hash": trained_with}
@@ -142,7 +150,8 @@ def _train(job: dict) -> dict:
                    _evaluate_elsewhere(trainer.agent, config, overrides, job["final_episodes"])
                    for name, overrides in job.get("evaluations", {}).items()}
     curve = [row for row in read_metrics(config.out) if row["kind"] == "eval"]
-    return {"final": final, "evaluations": evaluations, "curve": curve,
+    return {"final": final, "evaluations": evaluations,
+            "evaluations_asked": dict(job.get("evaluations", {})), "curve": curve,
             "frames": trainer.counters["frames"],
             "train_wall_s": trainer.counters["wall_s"],
             "parameters": parameter_count(trainer.agent.policy),
