@@ -68,3 +68,20 @@ def test_the_target_evaluates_the_online_greedy_actions_with_the_target_network(
     assert not torch.allclose(plain_max, expected)  # the test tells double Q from plain max
     assert torch.isfinite(loss(batch)["loss"])
 
+
+
+def test_qmix_starts_without_a_state_dependent_bias(tmp_path):
+    """At initialisation the team's value of zero agent values is zero in every state, and each
+    agent's value still reaches it (the mixer's weights are not zero)."""
+    config = TrainConfig.from_options(algo="qmix", frames=100, frames_per_batch=100,
+                                      eval_every=100, max_cycles=10, out=str(tmp_path))
+    agent, env = _agent(config)
+    rollout = env.rollout(8, policy=agent.collector_policy, break_when_any_done=False)
+    env.close()
+    loss = agent.loss
+    values = torch.zeros(8, config.env.num_joints, 1, requires_grad=True)
+    with loss.mixer_network_params.to_module(loss.mixer_network):
+        team = loss.mixer_network.module(values, rollout.get("state"))
+    assert torch.equal(team, torch.zeros_like(team))
+    (slopes,) = torch.autograd.grad(team.sum(), values)
+    assert (slopes > 0).all()

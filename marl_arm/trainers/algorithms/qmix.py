@@ -1,9 +1,16 @@
 """`qmix`: monotonic mixing of the joints' values by TorchRL's `QMixer`, whose hypernetworks
-read the global `state()`; otherwise as `vdn`."""
+read the global `state()`; otherwise as `vdn`.
+
+The mixer's state-dependent biases (the hidden layer's `hyper_b_1` and the output's `V(s)`)
+start at zero, so that at first the team's value is the agents' values mixed, as in VDN, not a
+random function of the state of about +-1 that the first updates must undo (the seeds whose
+initial bias was positive never learned: `docs/decisions.md`).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import torch
 from tensordict.nn import TensorDictModule
 from torchrl.envs import EnvBase
 from torchrl.modules.models.multiagent import QMixer
@@ -36,5 +43,8 @@ class QMIX(VDN):
         mixer = QMixer(state_shape=state_shape,
                        mixing_embed_dim=self.config.algorithm.mixing_embed_dim,
                        n_agents=self.config.env.num_joints, device="cpu")
+        for layer in (mixer.hyper_b_1, mixer.V[-1]):  # no state-dependent bias at the start
+            torch.nn.init.zeros_(layer.weight)
+            torch.nn.init.zeros_(layer.bias)
         return TensorDictModule(mixer, in_keys=[self.chosen_value_key, "state"],
                                 out_keys=["chosen_action_value"])
