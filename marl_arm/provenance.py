@@ -38,6 +38,27 @@ def machine_info() -> dict:
             "os": platform.platform(), "python": platform.python_version()}
 
 
+def numerics_kind() -> str:
+    """The CPU vendor and the widest vector instructions torch dispatches to, e.g.
+    "GenuineIntel-AVX512" or "AuthenticAMD-AVX2".
+
+    Seeded runs are bit-identical across processes on one kind of CPU, not across kinds: numpy,
+    OpenBLAS and torch pick their kernels by CPU (AVX-512 or AVX2 transcendental functions,
+    OpenBLAS's Haswell/SkylakeX/Zen kernels), and the last bits of their results differ. The
+    recorded reference episodes and curves of the tests are kept per kind.
+    """
+    vendor = platform.machine()
+    try:
+        with open("/proc/cpuinfo") as stream:
+            vendor = next(line.split(":", 1)[1].strip() for line in stream
+                          if line.startswith("vendor_id"))
+    except (OSError, StopIteration):
+        pass
+    import torch
+
+    return f"{vendor}-{torch.backends.cpu.get_cpu_capability()}"
+
+
 def bfloat16_native() -> bool:
     """Whether this CPU computes bfloat16 in hardware (AVX-512 BF16 or AMX); without it,
     oneDNN emulates it, several times slower than float32 (decisions.md)."""

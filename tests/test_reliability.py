@@ -363,25 +363,54 @@ def _assert_same_study(one, other) -> None:
 def test_a_killed_bench_takes_its_worker_processes_with_it(tmp_path):
     """Killed, `marl-arm bench --workers 2` leaves no worker training on, orphaned, holding
     its job and a core (their runs resume from their checkpoints next time)."""
-    import psutil
-
     bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
                               "--profile", "smoke", "--workers", "2", "--out", str(tmp_path)],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline, workers = time.monotonic() + 120, []
-    try:
-        while len(workers) < 2:
+    deadline, workers = time.monotonic() + 300, []
+    try:  # killed once both workers train (their imports done, their jobs' configs written)
+        while len(workers) < 2 or len(list(tmp_path.glob("*/runs/*/*/config.json"))) < 2:
             assert bench.poll() is None and time.monotonic() < deadline
             time.sleep(0.1)
-            workers = [child for child in psutil.Process(bench.pid).children()
-                       if "spawn_main" in " ".join(child.cmdline())]
+            workers = [child for child in _children(bench.pid)
+                       if "spawn_main" in " ".join(_cmdline(child))]
     finally:
         bench.kill()
         bench.wait()
-    _, alive = psutil.wait_procs(workers, timeout=30)
+    deadline = time.monotonic() + 60
+    while any(_running(worker) for worker in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [worker for worker in workers if _running(worker)]
     for orphan in alive:
         orphan.kill()
     assert not alive
+
+
+def _children(pid: int) -> list:
+    import psutil
+
+    try:
+        return psutil.Process(pid).children()
+    except psutil.Error:
+        return []
+
+
+def _cmdline(process) -> list[str]:
+    import psutil
+
+    try:
+        return process.cmdline()
+    except psutil.Error:  # a child that came and went (git, run by provenance)
+        return []
+
+
+def _running(process) -> bool:
+    """Alive and not a zombie (an orphan's zombie waits for a reaper that may never come)."""
+    import psutil
+
+    try:
+        return process.status() != psutil.STATUS_ZOMBIE
+    except psutil.Error:
+        return False
 
 
 def test_a_forked_child_does_not_keep_a_killed_holders_claim(tmp_path):

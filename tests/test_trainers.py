@@ -12,6 +12,7 @@ import torch
 
 from conftest import kill_cli_when
 from marl_arm.cli import main as cli_main
+from marl_arm.provenance import numerics_kind
 from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.checkpoint import load_checkpoint
 from marl_arm.trainers.metrics import read_metrics
@@ -41,9 +42,13 @@ def _close(got, want) -> bool:
 def test_a_seeded_run_learns_exactly_the_reference_curve(tmp_path, case):
     """Same seed and config: the same losses, epsilons, evaluations and final weights as the
     run recorded before the restructuring (`tests/reference/record.py`)."""
+    kind = numerics_kind()
+    if case not in REFERENCE.get(kind, {}):
+        pytest.skip(f"{case} is not recorded on a {kind} CPU (numpy, OpenBLAS and torch pick "
+                    f"their kernels by CPU): python tests/reference/record.py {case}")
     out = str(tmp_path / "run")
     got = run_case(REFERENCE_CASES[case], out)
-    want = REFERENCE[case]
+    want = REFERENCE[kind][case]
     train_rows = [r for r in got["rows"] if r["kind"] == "train"]
     assert [r["frames"] for r in train_rows] == [100, 200, 300]
     assert [r["frames"] for r in got["rows"] if r["kind"] == "eval"] == [200, 300]

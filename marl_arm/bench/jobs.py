@@ -47,9 +47,15 @@ def config_differences(job: dict) -> list[str]:
     differences = [f"{name}: {there!r} there, {here!r} here"
                    for name, there, here in _differences(stored, wanted) if name != "out"]
     if is_finished(job):
+        from marl_arm.atomic import json_safe
+
         result = read_result(job)
-        finals = (result["final"].get("episodes"), sorted(result.get("evaluations", {})))
-        asked = (job["final_episodes"], sorted(job.get("evaluations", {})))
+        # the evaluations' env changes where the result recorded them, else their names
+        ran = result.get("evaluations_asked", sorted(result.get("evaluations", {})))
+        wanted = json_safe(job.get("evaluations", {}))
+        finals = (result["final"].get("episodes"), ran)
+        asked = (job["final_episodes"],
+                 wanted if "evaluations_asked" in result else sorted(wanted))
         if finals != asked:
             differences.append(f"final episodes and evaluations: {finals} there, {asked} here")
     return differences
@@ -62,7 +68,7 @@ def _stored_config(job: dict) -> dict | None:
     if os.path.exists(path):
         with open(path) as stream:
             return json.load(stream)
-    return read_result(job)["config"] if is_finished(job) else None
+    return read_result(job).get("config") if is_finished(job) else None
 
 
 def _differences(stored: dict, wanted: dict, prefix: str = ""):

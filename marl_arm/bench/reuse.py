@@ -85,18 +85,23 @@ def _comparable_stored(config: dict | None) -> dict | None:
 def _cut(source: dict, job: dict) -> dict | None:
     """`source`'s result with its final evaluations cut to `job`'s episodes; None when it has
     too few of them, began at another seed, or lacks one of the job's extra evaluations."""
+    from marl_arm.atomic import json_safe
+
     episodes, first_seed = job["final_episodes"], job["train"]["eval_seed"]
-    asked = job.get("evaluations", {})
+    asked = json_safe(job.get("evaluations", {}))  # tuples as the JSON of the source has them
     ran = source.get("evaluations_asked", {})
     if any(name not in ran or ran[name] != overrides for name, overrides in asked.items()):
         return None
     evaluations = {}
-    for name, stats in [("final", source["final"])] + [
-            (name, source["evaluations"][name]) for name in asked]:
-        cut = _first_episodes(stats, episodes, first_seed)
-        if cut is None:
-            return None
-        evaluations[name] = cut
+    try:
+        for name, stats in [("final", source["final"])] + [
+                (name, source["evaluations"][name]) for name in asked]:
+            cut = _first_episodes(stats, episodes, first_seed)
+            if cut is None:
+                return None
+            evaluations[name] = cut
+    except (KeyError, TypeError):  # a result missing what a finished one holds: train instead
+        return None
     final = evaluations.pop("final")
     return {**source, "final": final, "evaluations": evaluations, "evaluations_asked": asked}
 

@@ -132,15 +132,25 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
         bar.update(1)
         write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
     bar.close()
+    derived = sum(1 for job in pending if job not in waited_for and _was_derived(job))
     # two invocations sharing the study write its files one after the other (meta.json keeps
     # the history of invocations, read and rewritten)
     report_claim = claim(os.path.join(study_dir, "runs"), wait=True, name="report.lock")
     try:
         return _write_study_files(study_name, options, jobs, study_dir, command, origin, {
-            "jobs_run_this_invocation": len(pending) - len(waited_for),
+            "jobs_run_this_invocation": len(pending) - len(waited_for) - derived,
+            "jobs_taken_from_other_studies": derived,
             "seconds_this_invocation": round(time.perf_counter() - started, 1)})
     finally:
         report_claim.release()
+
+
+def _was_derived(job: dict) -> bool:
+    """Whether a finished job's result was taken from another study's run (`bench.reuse`)."""
+    from marl_arm.bench.jobs import read_result
+    from marl_arm.bench.reuse import DERIVED_FROM
+
+    return is_finished(job) and DERIVED_FROM in read_result(job)
 
 
 def _refuse_changed_configs(jobs: list[dict]) -> None:

@@ -1,6 +1,8 @@
 """Digests of seeded Kuka episodes: `python tests/reference/kuka_episodes.py` records them.
 
-`kuka_episodes.json` holds, for each case below, one SHA-256 per seeded episode over everything
+`kuka_episodes.json` holds, per kind of CPU (`marl_arm.provenance.numerics_kind()`: numpy,
+OpenBLAS and torch pick their kernels by CPU, and the last bits differ between kinds) and for
+each case below, one SHA-256 per seeded episode over everything
 the env returned (every agent's observations, rewards, terminations, truncations, infos, and
 `state()` after reset and after every step), plus the episode's length and outcome for readable
 failures. `tests/test_kuka_reference.py` replays the cases and requires the same digests, so a
@@ -100,12 +102,17 @@ def case_records(name: str) -> list[dict]:
 
 
 def main() -> None:
-    records = {}
+    """Record every case on this kind of CPU, keeping the other kinds' records."""
+    from marl_arm.provenance import numerics_kind
+
+    with open(FIXTURE) as stream:
+        by_kind = json.load(stream)
+    records = by_kind[numerics_kind()] = {}
     for name in CASES:
         records[name] = case_records(name)
         print(name, [(r["steps"], r["is_success"]) for r in records[name]], flush=True)
     with open(FIXTURE, "w") as stream:
-        json.dump(records, stream, indent=1, sort_keys=True)
+        json.dump(by_kind, stream, indent=1, sort_keys=True)
         stream.write("\n")
 
 
