@@ -15,7 +15,8 @@ PACKAGES = ("marl-arm", "pybullet", "numpy", "gymnasium", "pettingzoo", "torch",
 def machine_info() -> dict:
     """CPU model, its widest vector instructions torch uses (`cpu_capability`: "AVX2",
     "AVX512", ...; a bfloat16 encoder is fast only with AVX-512 BF16 or AMX, `bfloat16_native`),
-    logical cores, memory (GiB), OS and Python of this machine."""
+    the kind of CPU seeded runs are bit-identical on (`numerics_kind`), logical cores, memory
+    (GiB), OS and Python of this machine."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as stream:
@@ -33,6 +34,7 @@ def machine_info() -> dict:
     else:
         capability, native = torch.backends.cpu.get_cpu_capability(), bfloat16_native()
     return {"cpu": cpu, "cpu_capability": capability, "bfloat16_native": native,
+            "numerics_kind": None if capability is None else numerics_kind(),
             "logical_cores": os.cpu_count(),
             "usable_cores": len(os.sched_getaffinity(0)), "memory_gib": memory_gib,
             "os": platform.platform(), "python": platform.python_version()}
