@@ -17,13 +17,7 @@ def machine_info() -> dict:
     "AVX512", ...; a bfloat16 encoder is fast only with AVX-512 BF16 or AMX, `bfloat16_native`),
     the kind of CPU seeded runs are bit-identical on (`numerics_kind`), logical cores, memory
     (GiB), OS and Python of this machine."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as stream:
-            cpu = next(line.split(":", 1)[1].strip() for line in stream
-                       if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
+    cpu = _cpuinfo("model name", platform.processor() or platform.machine())
     memory_gib = None
     if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
         memory_gib = round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1)
@@ -49,16 +43,20 @@ def numerics_kind() -> str:
     OpenBLAS's Haswell/SkylakeX/Zen kernels), and the last bits of their results differ. The
     recorded reference episodes and curves of the tests are kept per kind.
     """
-    vendor = platform.machine()
-    try:
-        with open("/proc/cpuinfo") as stream:
-            vendor = next(line.split(":", 1)[1].strip() for line in stream
-                          if line.startswith("vendor_id"))
-    except (OSError, StopIteration):
-        pass
     import torch
 
+    vendor = _cpuinfo("vendor_id", platform.machine())
     return f"{vendor}-{torch.backends.cpu.get_cpu_capability()}"
+
+
+def _cpuinfo(field: str, default: str) -> str:
+    """The first `field` of /proc/cpuinfo (`default` where there is none, as off Linux)."""
+    try:
+        with open("/proc/cpuinfo") as stream:
+            return next(line.split(":", 1)[1].strip() for line in stream
+                        if line.startswith(field))
+    except (OSError, StopIteration):
+        return default
 
 
 def bfloat16_native() -> bool:
