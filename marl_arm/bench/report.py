@@ -71,8 +71,10 @@ def regenerate(study_dir: str) -> dict:
     rows = read_runs(study_dir)
     study = get_study(meta["study"])
     table = build_table(study, rows)
+    frames = meta["budget"]["train"].get("frames")  # None: the rows set their own
+    budget = f"{frames} frames per run" if frames else "each row's frames"
     header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
-              f"{meta['seeds']}, {meta['budget']['train'].get('frames')} frames per run), "
+              f"{meta['seeds']}, {budget}), "
               f"commit `{meta['git_commit']}`, {meta['utc']}, {meta['machine']['cpu']} "
               f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
               f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
