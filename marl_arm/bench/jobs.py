@@ -47,8 +47,6 @@ def config_differences(job: dict) -> list[str]:
     differences = [f"{name}: {there!r} there, {here!r} here"
                    for name, there, here in _differences(stored, wanted) if name != "out"]
     if is_finished(job):
-        from marl_arm.atomic import json_safe
-
         result = read_result(job)
         # the evaluations' env changes where the result recorded them, else their names
         ran = result.get("evaluations_asked", sorted(result.get("evaluations", {})))
