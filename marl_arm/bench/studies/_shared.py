@@ -11,6 +11,8 @@ TASK = dict(object_set="cube", num_joints=3, actions_per_joint=NUM_ACTIONS, max_
 STATE = dict(obs_type="state", model="mlp")
 SMOKE = dict(TASK, frames=200, frames_per_batch=100, eval_every=200, eval_episodes=2,
              batch_size=16, updates_per_batch=1, ppo_epochs=1, max_cycles=10, buffer_size=1000)
+# The smoke budget of a study on the camera image: a 32x32 image and tiny minibatches.
+SMOKE_PIXELS = {**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}
 # The learners of the action-space comparison, in table order.
 ACTION_SPACE_ALGOS = ("dqn", "ppo", "iql", "vdn", "qmix", "ippo", "mappo")
 # The display label of each face of the env (`ALGORITHMS[algo].face`).

@@ -10,7 +10,7 @@ proprioception from the tray camera, random shift, 3-step returns).
 """
 from __future__ import annotations
 
-from marl_arm.bench.studies._shared import SMOKE, STATE, TASK
+from marl_arm.bench.studies._shared import SMOKE_PIXELS, STATE, TASK
 from marl_arm.bench.studies.pixel_recipe import TRAY, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
@@ -86,9 +86,8 @@ def _against_paper(success: tuple | None) -> str:
     return "point estimate only" if rate > PAPER_SUCCESS else "below"
 
 
-_SMOKE = {**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}
 _BUDGETS = {
-    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=_SMOKE),
+    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=SMOKE_PIXELS),
     "quick": Budget(seeds=5, final_episodes=200, baseline_episodes=200,
                     train=dict(TASK, eval_episodes=20)),
     "paper": Budget(seeds=5, final_episodes=200, baseline_episodes=200,

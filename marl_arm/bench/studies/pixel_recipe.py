@@ -13,7 +13,7 @@ the proprioception); no row reads the object's pose.
 """
 from __future__ import annotations
 
-from marl_arm.bench.studies._shared import SMOKE, TASK
+from marl_arm.bench.studies._shared import SMOKE_PIXELS, TASK
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     FRAMES_PER_S,
@@ -62,12 +62,15 @@ def row_training(label: str) -> dict:
 
 QUICK_FRAMES = 40_000
 
+# The smoke and quick budgets, also the `pixels` study's: its dqn row is this study's last row,
+# trained once for both (`bench/reuse.py`) only while their budgets are the same.
+SMOKE_BUDGET = Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=SMOKE_PIXELS)
+QUICK_BUDGET = Budget(seeds=5, final_episodes=100, baseline_episodes=100,
+                      train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
+                                 eval_episodes=20, buffer_size=QUICK_FRAMES))
 _BUDGETS = {
-    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
-                    train={**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}),
-    "quick": Budget(seeds=5, final_episodes=100, baseline_episodes=100,
-                    train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
-                               eval_episodes=20, buffer_size=QUICK_FRAMES)),
+    "smoke": SMOKE_BUDGET,
+    "quick": QUICK_BUDGET,
     "paper": Budget(seeds=5, final_episodes=200, baseline_episodes=200,
                     train=dict(TASK, frames=100_000, eval_every=10_000, eval_episodes=50,
                                buffer_size=100_000)),

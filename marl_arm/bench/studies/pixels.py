@@ -11,9 +11,9 @@ proprioception.
 """
 from __future__ import annotations
 
-from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, SMOKE, TASK, scheme
+from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, TASK, scheme
 from marl_arm.bench.studies.headline import PIXEL_ROW
-from marl_arm.bench.studies.pixel_recipe import QUICK_FRAMES, row_training
+from marl_arm.bench.studies.pixel_recipe import QUICK_BUDGET, SMOKE_BUDGET, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     FRAMES_PER_S,
@@ -47,11 +47,8 @@ def _rows(profile: str) -> list[RunSpec]:
 
 
 _BUDGETS = {
-    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3,
-                    train={**SMOKE, "image_size": 32, "batch_size": 4, "eval_episodes": 1}),
-    "quick": Budget(seeds=5, final_episodes=100, baseline_episodes=100,
-                    train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
-                               eval_episodes=20, buffer_size=QUICK_FRAMES)),
+    "smoke": SMOKE_BUDGET,
+    "quick": QUICK_BUDGET,
     "paper": Budget(seeds=5, final_episodes=100, baseline_episodes=200,
                     train=dict(TASK, frames=200_000, eval_every=20_000, eval_episodes=20,
                                buffer_size=50_000)),
