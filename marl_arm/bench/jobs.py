@@ -36,14 +36,12 @@ def config_differences(job: dict) -> list[str]:
     if stored_config is None:
         return []
     from marl_arm.atomic import json_safe
-    from marl_arm.trainers import TrainConfig
 
     try:
-        stored = TrainConfig.from_dict(stored_config).to_dict()
+        stored = comparable_config(stored_config)
     except (TypeError, ValueError) as error:  # a field this code no longer has
         return [f"its stored config: {error}"]
-    stored, wanted = (json_safe(config) for config in (
-        stored, TrainConfig.from_options(**job["train"], out=job["run_dir"]).to_dict()))
+    wanted = asked_config(job)
     differences = [f"{name}: {there!r} there, {here!r} here"
                    for name, there, here in _differences(stored, wanted) if name != "out"]
     if is_finished(job):
@@ -57,6 +55,24 @@ def config_differences(job: dict) -> list[str]:
         if finals != asked:
             differences.append(f"final episodes and evaluations: {finals} there, {asked} here")
     return differences
+
+
+def comparable_config(config: dict) -> dict:
+    """A stored config (`TrainConfig.to_dict()`'s JSON) as this code reads it, its fields in
+    JSON's types, with the defaults of fields added since; `TypeError` or `ValueError` when
+    this code cannot read it."""
+    from marl_arm.atomic import json_safe
+    from marl_arm.trainers import TrainConfig
+
+    return json_safe(TrainConfig.from_dict(config).to_dict())
+
+
+def asked_config(job: dict) -> dict:
+    """The config training job `job` asks for, as `comparable_config` gives a stored one."""
+    from marl_arm.atomic import json_safe
+    from marl_arm.trainers import TrainConfig
+
+    return json_safe(TrainConfig.from_options(**job["train"], out=job["run_dir"]).to_dict())
 
 
 def _stored_config(job: dict) -> dict | None:

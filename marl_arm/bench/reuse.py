@@ -23,7 +23,7 @@ import os
 
 import numpy as np
 
-from marl_arm.bench.jobs import RESULT_NAME
+from marl_arm.bench.jobs import RESULT_NAME, asked_config, comparable_config
 
 DERIVED_FROM = "derived_from"  # result.json: the result.json, relative to <out>, it came from
 
@@ -32,7 +32,7 @@ def derive_result(job: dict, code_hash: str) -> dict | None:
     """The result of training job `job` taken from an equivalent finished run trained with code
     `code_hash`, or None when no run beside it is equivalent."""
     out = _out_of(job["run_dir"])
-    wanted = _comparable_config(job["train"], job["run_dir"])
+    wanted = {k: v for k, v in asked_config(job).items() if k != "out"}
     for path in sorted(glob.glob(os.path.join(out, "*", "runs", "*", "*", RESULT_NAME))):
         if os.path.dirname(os.path.abspath(path)) == os.path.abspath(job["run_dir"]):
             continue
@@ -59,23 +59,12 @@ def _out_of(run_dir: str) -> str:
         os.path.abspath(run_dir)))))
 
 
-def _comparable_config(train: dict, run_dir: str) -> dict:
-    from marl_arm.atomic import json_safe
-    from marl_arm.trainers import TrainConfig
-
-    config = json_safe(TrainConfig.from_options(**train, out=run_dir).to_dict())
-    config.pop("out")
-    return config
-
-
 def _comparable_stored(config: dict | None) -> dict | None:
-    from marl_arm.atomic import json_safe
-    from marl_arm.trainers import TrainConfig
-
+    """`config` as `comparable_config` reads it, less its directory; None when unreadable."""
     if not isinstance(config, dict):
         return None
     try:
-        stored = json_safe(TrainConfig.from_dict(config).to_dict())
+        stored = comparable_config(config)
     except (TypeError, ValueError):  # a field this code no longer has
         return None
     stored.pop("out")
