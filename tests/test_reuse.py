@@ -25,9 +25,9 @@ def trained(tmp_path_factory):
 
 def _elsewhere(out, job, **changes) -> dict:
     """`job` as another study would declare it."""
-    other = {**copy.deepcopy(job), **changes,
-             "run_dir": os.path.join(out, "other-study", "runs", "smoke", "row-seed0")}
-    return other
+    return {**copy.deepcopy(job),
+            "run_dir": os.path.join(out, "other-study", "runs", "smoke", "row-seed0"),
+            **changes}
 
 
 def test_the_same_run_in_another_study_is_taken_with_its_first_episodes(trained):
@@ -61,3 +61,19 @@ def test_a_run_that_differs_in_config_episodes_evaluations_or_code_is_not_taken(
     assert derive_result(_elsewhere(out, job, evaluations={"no shaping": {
         "reward_mode": "shaped"}}), current) is None  # a name alone is not the evaluation
     assert derive_result(_elsewhere(out, job), "0" * 64) is None  # trained by other code
+
+
+def test_the_plan_counts_a_run_another_study_holds_as_taken_not_trained(trained):
+    from marl_arm.bench.estimate import plan_summary
+
+    out, job = trained
+    planned = os.path.join(out, "planned-study", "runs", "smoke")
+    other = _elsewhere(out, job, final_episodes=2, evaluations={},
+                       run_dir=os.path.join(planned, "same-seed0"))
+    changed = _elsewhere(out, job, train={**job["train"], "lr": 0.5},
+                         run_dir=os.path.join(planned, "changed-seed0"))
+    first_line = plan_summary("planned-study", [other, changed], "smoke", str(out)).splitlines()[0]
+    assert first_line.startswith(f"planned-study (smoke): 1 of 2 training runs to train "
+                                 f"({job['train']['frames']:,} frames;")
+    assert "1 more taken from other studies' finished runs" in first_line
+    assert not os.path.exists(planned)  # planning writes nothing

@@ -1,6 +1,8 @@
 """`marl-arm bench STUDY --plan`: what a study would run, and about how long it would take.
 
-The estimate divides each unfinished run's frames by the training frames per second that
+Runs that another study's finished runs already hold (`bench/reuse.py`: same config, training
+code and evaluation seeds) are counted apart: they are taken, not trained. The estimate
+divides each other unfinished run's frames by the training frames per second that
 committed runs of the same learner and observation measured (`<out>/*/runs.jsonl` with its
 `meta.json`, else the repository's `results/`: the final row's frames over its training wall
 clock; the median over runs), so it speaks for the machine those runs were trained on and
@@ -16,7 +18,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from marl_arm.bench.jobs import is_finished
+from marl_arm.bench.jobs import is_finished, process_code_hash
 from marl_arm.bench.records import RUNS_NAME, read_runs
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
@@ -57,16 +59,22 @@ def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
 def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
     """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
     hours they would take at the measured rates."""
+    from marl_arm.bench.reuse import derive_result
+
     trained = [job for job in jobs if job["kind"] == "train"]
-    left = [job for job in trained if not is_finished(job)]
+    unfinished = [job for job in trained if not is_finished(job)]
+    left = [job for job in unfinished
+            if derive_result(job, process_code_hash(job["train"]["algo"])) is None]
+    taken = len(unfinished) - len(left)
     groups: dict = defaultdict(list)
     for job in left:
         groups[_key(job["train"])].append(job["train"]["frames"])
     # this --out's measurements first, the committed ones where it has none
     rates = {**measured_rates(COMMITTED_RESULTS), **measured_rates(out)}
     lines = [f"{study} ({profile}): {len(left)} of {len(trained)} training runs to train "
-             f"({sum(sum(f) for f in groups.values()):,} frames; a run in flight counted whole) "
-             f"and {len(jobs) - len(trained)} baseline evaluations"]
+             f"({sum(sum(f) for f in groups.values()):,} frames; a run in flight counted whole)"
+             + (f", {taken} more taken from other studies' finished runs" if taken else "")
+             + f", and {len(jobs) - len(trained)} baseline evaluations"]
     hours, unknown = 0.0, []
     for key, frames in groups.items():
         name = ", ".join(str(value) for value in key)

@@ -119,7 +119,7 @@ def run_job(job: dict, wait: bool = True) -> dict:
         if job["kind"] == "train":  # a run another study trained the same way is not retrained
             from marl_arm.bench.reuse import derive_result
 
-            derived = derive_result(job, _process_code_hash(job["train"]["algo"]))
+            derived = derive_result(job, process_code_hash(job["train"]["algo"]))
             if derived is not None:
                 write_json_atomic(result_path(job), derived)
                 return derived
@@ -133,7 +133,7 @@ def run_job(job: dict, wait: bool = True) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def _process_code_hash(algo: str | None) -> str:
+def process_code_hash(algo: str | None) -> str:
     """`code_hash(algo)` as this process first read it: the files it imported then, not
     whatever a checkout put on disk since (a worker process runs many jobs)."""
     from marl_arm.provenance import code_hash
@@ -144,7 +144,7 @@ def _process_code_hash(algo: str | None) -> str:
 def _trained_with(job: dict) -> str:
     """The code hash a job's result records: this process's, or "mixed:..." when the run was
     started under other code and resumed (its checkpoint came from that code)."""
-    current = _process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
+    current = process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
     path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
     if not os.path.exists(path):
         from marl_arm.atomic import write_text_atomic
