@@ -6,7 +6,8 @@ close it runs to what this core can compute.
 One update as dqn's does it on pixels: two no-grad forwards (the double-Q target's online and
 target passes), one forward and backward, an Adam step; `--batch` (128) uint8 images of
 `--image-size` (64) pixels a side, the real encoder (`marl_arm.models.make_encoder`) under a
-linear head of 27 Q-values, torch at one thread. Every model and precision is timed in turn,
+linear head of 27 Q-values, on `--device` (cpu, with torch at one thread, or a GPU: `cuda`,
+whose time per update prices the `paper` profile there). Every model and precision is timed in turn,
 `--reps` rounds interleaved, so that load drift on a shared machine falls on all alike; the
 table gives the median and each row's time over the float32 row of its model.
 
@@ -31,9 +32,9 @@ MATMUL_SIZE = 1024
 MATMUL = ("matmul", "float32")  # the reference's key among the timed functions
 
 
-def make_update(model: str, precision: str, batch: int, size: int):
+def make_update(model: str, precision: str, batch: int, size: int, device: str):
     """A function running one update of `model` at `precision` on a fixed random batch of
-    `batch` images of `size` x `size` pixels."""
+    `batch` images of `size` x `size` pixels, on `device`."""
     import torch
     from torch import nn
 
@@ -41,9 +42,9 @@ def make_update(model: str, precision: str, batch: int, size: int):
 
     torch.manual_seed(0)
     encoder = make_encoder(model, (size, size, 3), precision=precision)
-    network = nn.Sequential(encoder, nn.Linear(encoder.features, 27))
+    network = nn.Sequential(encoder, nn.Linear(encoder.features, 27)).to(device)
     optimizer = torch.optim.Adam(network.parameters(), 3e-4)
-    images = torch.randint(0, 256, (batch, size, size, 3), dtype=torch.uint8)
+    images = torch.randint(0, 256, (batch, size, size, 3), dtype=torch.uint8).to(device)
 
     def update() -> None:
         with torch.no_grad():
@@ -56,12 +57,13 @@ def make_update(model: str, precision: str, batch: int, size: int):
     return update
 
 
-def make_matmul():
-    """A float32 matrix product of `MATMUL_SIZE` squared, and its operation count."""
+def make_matmul(device: str):
+    """A float32 matrix product of `MATMUL_SIZE` squared on `device`, and its operation
+    count."""
     import torch
 
     torch.manual_seed(0)
-    a, b = (torch.randn(MATMUL_SIZE, MATMUL_SIZE) for _ in range(2))
+    a, b = (torch.randn(MATMUL_SIZE, MATMUL_SIZE, device=device) for _ in range(2))
     return lambda: torch.mm(a, b), 2 * MATMUL_SIZE ** 3
 
 
@@ -74,23 +76,27 @@ def operations(function) -> int:
     return counter.get_total_flops()
 
 
-def measure(models: list[str], precisions: list[str], batch: int, size: int,
-            reps: int) -> tuple[list[dict], dict]:
+def measure(models: list[str], precisions: list[str], batch: int, size: int, reps: int,
+            device: str = "cpu") -> tuple[list[dict], dict]:
     """(rows, reference): the median seconds and operations per update of every (model,
     precision), and of the reference matrix product, timed in `reps` interleaved rounds after
     one warm-up call each."""
     import torch
 
     torch.set_num_threads(1)
-    functions = {(m, p): make_update(m, p, batch, size) for m in models for p in precisions}
-    functions[MATMUL], matmul_operations = make_matmul()
+    functions = {(m, p): make_update(m, p, batch, size, device)
+                 for m in models for p in precisions}
+    functions[MATMUL], matmul_operations = make_matmul(device)
+    synchronize = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
     counts = {key: operations(function) for key, function in functions.items()}
     counts[MATMUL] = matmul_operations
     times: dict = {key: [] for key in functions}
     for _ in range(reps):
         for key, function in functions.items():
+            synchronize()
             start = time.perf_counter()
             function()
+            synchronize()
             times[key].append(time.perf_counter() - start)
     rows = [{"model": m, "precision": p, "median_s": sorted(times[(m, p)])[reps // 2],
              "seconds": times[(m, p)], "operations": counts[(m, p)]}
@@ -110,7 +116,8 @@ def markdown(record: dict) -> str:
              f"{record['machine'].get('cpu_capability') or '?'}, bfloat16 in hardware: "
              f"{'yes' if record['machine'].get('bfloat16_native') else 'no'}), "
              f"commit `{record['git_commit']}`, "
-             f"{record['utc']}, torch {record['versions']['torch']}, one thread. "
+             f"{record['utc']}, torch {record['versions']['torch']}, "
+             f"{record.get('device_name', 'one CPU thread')}. "
              f"{record['note']}".rstrip(), "",
              f"Batch {record['batch']} of {size}x{size} images, {record['reps']} interleaved "
              "rounds: two no-grad forwards, a forward and backward, an Adam step. A float32 "
@@ -139,18 +146,24 @@ def main() -> None:
     parser.add_argument("--precisions", nargs="+", default=["float32", "bfloat16"])
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--image-size", type=int, default=64, help="pixels a side")
+    parser.add_argument("--device", default="cpu", help="cpu (one thread) or a GPU (cuda)")
     parser.add_argument("--reps", type=int, default=3)
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--out", default="results/speed", help="folder for the results")
     args = parser.parse_args()
+    import torch
+
     from marl_arm.atomic import write_json_atomic, write_text_atomic
     from marl_arm.provenance import provenance
 
     rows, matmul = measure(args.models, args.precisions, args.batch, args.image_size,
-                           args.reps)
+                           args.reps, args.device)
+    device_name = ("one CPU thread" if args.device == "cpu"
+                   else f"{args.device}: {torch.cuda.get_device_name(args.device)}")
     record = {"command": "python " + " ".join(sys.argv), "batch": args.batch,
               "image_size": args.image_size, "reps": args.reps, "note": args.note,
-              "rows": rows, "matmul": matmul, **provenance()}
+              "device": args.device, "device_name": device_name, "rows": rows,
+              "matmul": matmul, **provenance()}
     write_json_atomic(os.path.join(args.out, "update_cost.json"), record)
     write_text_atomic(os.path.join(args.out, "update_cost.md"), markdown(record))
     print(markdown(record))
