@@ -111,14 +111,22 @@ def test_a_killed_study_resumes_without_losing_a_finished_run(smoke, tmp_path):
 
 
 def test_ray_tasks_give_the_tables_of_a_local_run(smoke, tmp_path):
+    """One learned row and the baselines as Ray tasks: their rows and cells are the local
+    run's (the other rows' work would test nothing more, at a minute or two of Ray tasks)."""
     ray = pytest.importorskip("ray")
+    row = "replay, 1 process"
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        _bench("joints", tmp_path, ray_address="local")
+        _bench("replay", tmp_path, ray_address="local", rows=(row,))
     finally:
         ray.shutdown()
-    assert _comparable_rows(tmp_path / "joints") == _comparable_rows(smoke / "joints")
-    assert _comparable_cells(tmp_path / "joints") == _comparable_cells(smoke / "joints")
+    learned = {j["label"] for j in plan_jobs("replay", "smoke", None, str(smoke))
+               if j["kind"] == "train"}
+    local_rows = [r for r in _comparable_rows(smoke / "replay")
+                  if r["label"] == row or r["label"] not in learned]
+    assert _comparable_rows(tmp_path / "replay") == local_rows
+    local_cells = [c for c in _comparable_cells(smoke / "replay") if c[0] not in learned - {row}]
+    assert _comparable_cells(tmp_path / "replay") == local_cells
 
 
 def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
