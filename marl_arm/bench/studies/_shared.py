@@ -19,6 +19,14 @@ ACTION_SPACE_ALGOS = ("dqn", "ppo", "iql", "vdn", "qmix", "ippo", "mappo")
 SCHEME_LABELS = {"single": "single", "vector": "vectorized", "joint": "joint-as-agent"}
 
 
+# Frames per run of the state studies that compare learners (sweep, action-space, replay) under
+# `quick`: at 15,000 dqn and vdn reached 80% in 3 of 5 seeds (results/speed/learning-check/), short
+# of converging; on state dqn passes 0.8 by about 20,000. One budget for the three, so that the
+# action-space rows at the sweep's picks are the sweep's own runs at its seeds (bench/reuse.py).
+STATE_QUICK_FRAMES = 30_000
+STATE_PAPER_FRAMES = 300_000
+
+
 def state_budgets(quick_frames: int, paper_frames: int) -> dict:
     """smoke / quick / paper budgets of a state study with `quick_frames` and `paper_frames`
     per run under quick and paper."""

@@ -15,6 +15,8 @@ from marl_arm.bench.plots import improvement_chart
 from marl_arm.bench.studies._shared import (
     ACTION_SPACE_ALGOS,
     STATE,
+    STATE_PAPER_FRAMES,
+    STATE_QUICK_FRAMES,
     TASK,
     action_space_name,
     scheme,
@@ -49,7 +51,7 @@ def _budgets() -> dict:
     demo = Budget(seeds=1, final_episodes=100, baseline_episodes=100,
                   train=dict(TASK, frames=_DEMO_FRAMES, eval_every=_DEMO_FRAMES // 4,
                              eval_episodes=20, lr=1e-3))
-    return {**state_budgets(15_000, 300_000), "demo": demo}
+    return {**state_budgets(STATE_QUICK_FRAMES, STATE_PAPER_FRAMES), "demo": demo}
 
 
 STUDY = Study(

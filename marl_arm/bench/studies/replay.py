@@ -2,7 +2,12 @@
 sampling threads) or off, on state; the paper's converging time beside ours."""
 from __future__ import annotations
 
-from marl_arm.bench.studies._shared import STATE, state_budgets
+from marl_arm.bench.studies._shared import (
+    STATE,
+    STATE_PAPER_FRAMES,
+    STATE_QUICK_FRAMES,
+    state_budgets,
+)
 from marl_arm.bench.study import RunSpec, Study
 from marl_arm.bench.tables import (
     CONVERGED_SUCCESS,
@@ -36,7 +41,7 @@ def _rows(profile: str) -> list[RunSpec]:
 
 STUDY = Study(
     name="replay", title="Replay and threads (paper Table 3)",
-    tuned=True, budgets=state_budgets(15_000, 300_000), rows=_rows,
+    tuned=True, budgets=state_budgets(STATE_QUICK_FRAMES, STATE_PAPER_FRAMES), rows=_rows,
     notes=(verdict_note(Finding("Table 3, replay converges sooner", "replay, 1 process",
                                 "no replay", "minutes_to_80"),
                         Finding("Table 3, replay learns more", "replay, 1 process", "no replay"),

@@ -12,7 +12,14 @@ from dataclasses import replace
 from itertools import product
 
 from marl_arm.bench.plots import lines_against
-from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, STATE, scheme, state_budgets
+from marl_arm.bench.studies._shared import (
+    ACTION_SPACE_ALGOS,
+    STATE,
+    STATE_PAPER_FRAMES,
+    STATE_QUICK_FRAMES,
+    scheme,
+    state_budgets,
+)
 from marl_arm.bench.study import DEFAULT_PLOTS, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, RowGroup, column
 from marl_arm.bench.tuning import PICK_RULE, PICKS_NAME, pick_configurations, picks_note
@@ -59,7 +66,7 @@ def success_against_lr(groups: list[RowGroup], table, title: str, path: str) -> 
 
 
 def _budgets() -> dict:
-    budgets = state_budgets(15_000, 300_000)
+    budgets = state_budgets(STATE_QUICK_FRAMES, STATE_PAPER_FRAMES)
     return {**budgets, "quick": replace(budgets["quick"], seeds=3),
             "paper": replace(budgets["paper"], seeds=3)}
 
