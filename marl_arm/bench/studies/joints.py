@@ -6,7 +6,13 @@ scheme and learner."""
 from __future__ import annotations
 
 from marl_arm.bench.plots import lines_against
-from marl_arm.bench.studies._shared import STATE, action_space_name, scheme, state_budgets
+from marl_arm.bench.studies._shared import (
+    STATE,
+    STATE_QUICK_FRAMES,
+    action_space_name,
+    scheme,
+    state_budgets,
+)
 from marl_arm.bench.study import DEFAULT_PLOTS, RunSpec, Study
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, column, learned
 from marl_arm.bench.verdicts import Finding, verdict_note
@@ -24,7 +30,7 @@ def _rows(profile: str) -> list[RunSpec]:
 
 STUDY = Study(
     name="joints", title="Scaling with the number of joints (beyond the paper)",
-    tuned=True, budgets=state_budgets(6_000, 200_000), rows=_rows,
+    tuned=True, budgets=state_budgets(STATE_QUICK_FRAMES, 200_000), rows=_rows,
     baseline_columns={"num_joints": "joints"},
     notes=(verdict_note(*(Finding(f"one agent or one per joint at m={m}", f"dqn m={m}",
                                   f"vdn m={m}") for m in range(2, 8))),),
