@@ -129,6 +129,24 @@ def test_ray_tasks_give_the_tables_of_a_local_run(smoke, tmp_path):
     assert _comparable_cells(tmp_path / "replay") == local_cells
 
 
+def test_a_redeclared_study_starts_its_history_anew(smoke, tmp_path):
+    """Invocations of the study under another budget, or with a row's config changed, trained
+    runs that are not in its table: they are not kept, and their commit is not its own."""
+    for change in ("budget", "row"):
+        shutil.copytree(smoke / "replay", tmp_path / change / "replay")
+        meta_path = tmp_path / change / "replay" / "meta.json"
+        meta = json.loads(meta_path.read_text())
+        if change == "budget":
+            meta["budget"]["train"]["frames"] = 10 * meta["budget"]["train"]["frames"]
+        else:
+            meta["rows"]["no replay"]["lr"] = 0.5
+        meta["invocations"][0]["git_commit"] = "0" * 40
+        meta_path.write_text(json.dumps(meta))
+        again = _bench("replay", tmp_path / change)
+        assert [i["command"] for i in again["invocations"]] == ["test replay"], change
+        assert again["git_commit"] != "0" * 40
+
+
 def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
     shutil.copytree(smoke / "replay", tmp_path / "replay")
     meta_path = tmp_path / "replay" / "meta.json"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import os
 
-from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
 from marl_arm.bench.freshness import stale_reason
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
@@ -26,20 +26,22 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
     earlier invocation of the same profile (one that was interrupted, say) stays in
     `invocations`, and the top-level provenance is that of the first invocation that trained.
     """
-    invocation = {"command": command, "execution": execution, **origin}
-    history = _previous_invocations(os.path.join(study_dir, META_NAME), profile) + [invocation]
-    first = next((i for i in history if i["execution"].get("jobs_run_this_invocation", 1)),
-                 invocation)
     study = get_study(study_name)
     budget = study.budget(profile)
     trained = [job for job in jobs if job["kind"] == "train"]
+    budget_record = {"train": budget.train, "final_episodes": budget.final_episodes,
+                     "baseline_episodes": budget.baseline_episodes}
+    rows = {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
+            for job in trained}
+    invocation = {"command": command, "execution": execution, **origin}
+    history = _previous_invocations(os.path.join(study_dir, META_NAME), profile,
+                                    budget_record, rows) + [invocation]
+    first = next((i for i in history if i["execution"].get("jobs_run_this_invocation", 1)),
+                 invocation)
     meta = {"study": study_name, "title": study.title, "profile": profile, "command": command,
             "seeds": sorted({job["seed"] for job in trained}),
             "evaluation_seeds": "1000000 onwards (training seeds are below 1000000)",
-            "budget": {"train": budget.train, "final_episodes": budget.final_episodes,
-                       "baseline_episodes": budget.baseline_episodes},
-            "rows": {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
-                     for job in trained},
+            "budget": budget_record, "rows": rows,
             "jobs": len(jobs), "execution": execution, "invocations": history,
             **{k: first.get(k) for k in origin}}  # an older meta may lack a field (code_hash)
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
@@ -47,12 +49,23 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
     return meta
 
 
-def _previous_invocations(meta_path: str, profile: str) -> list[dict]:
+def _previous_invocations(meta_path: str, profile: str, budget: dict,
+                          rows: dict) -> list[dict]:
+    """The invocations an earlier `meta.json` records, where they trained the same study: its
+    profile and budget, and the same config for every row both declare (at least one). A
+    study redeclared since (another budget, a row changed) starts its history anew: the
+    earlier runs are not in its table, and their commit is not its provenance."""
     if not os.path.exists(meta_path):
         return []
     with open(meta_path) as stream:
         meta = json.load(stream)
     if meta.get("profile") != profile:
+        return []
+    earlier_rows = meta.get("rows", {})
+    shared = set(earlier_rows) & set(rows)
+    if (json_safe(meta.get("budget")) != json_safe(budget) or not shared
+            or any(json_safe(earlier_rows[label]) != json_safe(rows[label])
+                   for label in shared)):
         return []
     if "invocations" in meta:
         return meta["invocations"]
