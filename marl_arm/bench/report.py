@@ -23,8 +23,9 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
     """Write meta.json for this invocation, then the table and plots; returns the meta.
 
     `origin` is `provenance()` taken when the invocation started: the code its runs used. An
-    earlier invocation of the same profile (one that was interrupted, say) stays in
-    `invocations`, and the top-level provenance is that of the first invocation that trained.
+    earlier invocation of the same declaration (profile, budget and rows: one that was
+    interrupted, say) stays in `invocations`, and the top-level provenance is that of the first
+    invocation that trained.
     """
     study = get_study(study_name)
     budget = study.budget(profile)
