@@ -64,13 +64,14 @@ QUICK_FRAMES = 40_000
 
 # The smoke and quick budgets, also the `pixels` study's: its dqn row is this study's last row,
 # trained once for both (`bench/reuse.py`) only while their budgets are the same.
-SMOKE_BUDGET = Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=SMOKE_PIXELS)
-QUICK_BUDGET = Budget(seeds=5, final_episodes=100, baseline_episodes=100,
-                      train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
-                                 eval_episodes=20, buffer_size=QUICK_FRAMES))
+SMOKE_AND_QUICK = {
+    "smoke": Budget(seeds=1, final_episodes=2, baseline_episodes=3, train=SMOKE_PIXELS),
+    "quick": Budget(seeds=5, final_episodes=100, baseline_episodes=100,
+                    train=dict(TASK, frames=QUICK_FRAMES, eval_every=QUICK_FRAMES // 4,
+                               eval_episodes=20, buffer_size=QUICK_FRAMES)),
+}
 _BUDGETS = {
-    "smoke": SMOKE_BUDGET,
-    "quick": QUICK_BUDGET,
+    **SMOKE_AND_QUICK,
     "paper": Budget(seeds=5, final_episodes=200, baseline_episodes=200,
                     train=dict(TASK, frames=100_000, eval_every=10_000, eval_episodes=50,
                                buffer_size=100_000)),

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from marl_arm.bench.studies._shared import ACTION_SPACE_ALGOS, TASK, scheme
 from marl_arm.bench.studies.headline import PIXEL_ROW
-from marl_arm.bench.studies.pixel_recipe import QUICK_BUDGET, SMOKE_BUDGET, row_training
+from marl_arm.bench.studies.pixel_recipe import SMOKE_AND_QUICK, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     FRAMES_PER_S,
@@ -47,8 +47,7 @@ def _rows(profile: str) -> list[RunSpec]:
 
 
 _BUDGETS = {
-    "smoke": SMOKE_BUDGET,
-    "quick": QUICK_BUDGET,
+    **SMOKE_AND_QUICK,
     "paper": Budget(seeds=5, final_episodes=100, baseline_episodes=200,
                     train=dict(TASK, frames=200_000, eval_every=20_000, eval_episodes=20,
                                buffer_size=50_000)),
