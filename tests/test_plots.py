@@ -3,6 +3,8 @@ the rows' intervals beside their probabilities of improvement (`improvement_char
 hand-made `runs.jsonl` rows whose figures are known."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -124,3 +126,29 @@ def test_the_improvement_chart_is_drawn_into_a_png(tmp_path):
 def test_the_studies_draw_their_question_plot_beside_the_default_ones(study, plot):
     assert [name for name, _ in get_study(study).plots] == [
         "learning_curves.png", "success.png", plot]
+
+
+def test_the_headline_draws_the_papers_success_beside_the_convergence_line(tmp_path,
+                                                                          monkeypatch):
+    """Both headline plots draw a labelled line at 80% and one at the paper's 92.37%."""
+    import marl_arm.bench.plots as plots
+
+    drawn = {}
+
+    def keep_lines(figure, path):
+        drawn[os.path.basename(path)] = {
+            (line.get_label(), float(np.ravel(line.get_ydata() if "curves" in path
+                                              else line.get_xdata())[0]))
+            for axis in figure.axes for line in axis.get_lines()
+            if not line.get_label().startswith("_") and "seeds" not in line.get_label()}
+        return path
+
+    monkeypatch.setattr(plots, "_save", keep_lines)
+    study = get_study("headline")
+    rows = _learned("dqn, image, cube", {"algo": "dqn"}, "dqn", [0.9, 0.95, 0.96],
+                    [2000, 2000, 3000]) + _baseline("scripted", {}, 18)
+    groups, table = group_rows(rows), build_table(study, rows)
+    for name, draw in study.plots:
+        draw(groups, table, study.title, str(tmp_path / name))
+    expected = {("80%: converged", 0.8), ("the paper's 92.37%", 0.9237)}
+    assert drawn == {"learning_curves.png": expected, "success.png": expected}

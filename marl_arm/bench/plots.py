@@ -16,6 +16,10 @@ from marl_arm.bench.stats import improvement_matrix, mean_band
 from marl_arm.bench.tables import CONVERGED_SUCCESS, RowGroup, Table, median
 
 SCRIPTED = "scripted"  # the baseline drawn as the reference: the best hand-written controller
+# (success rate, legend label) of the dotted lines the learning curves and table chart draw; a
+# study adds its own (the headline: the paper's success) by `functools.partial`
+CONVERGED_LINE = ((CONVERGED_SUCCESS, f"{CONVERGED_SUCCESS:.0%}: converged"),)
+_TARGET_STYLES = ({"color": "grey", "linestyle": ":"}, {"color": "tab:red", "linestyle": "--"})
 
 
 def _pyplot():
@@ -48,7 +52,15 @@ def _aligned_curves(group: RowGroup) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return frames, wall, success
 
 
-def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
+def _draw_targets(axis, targets: tuple, vertical: bool = False) -> None:
+    """One labelled line per (success rate, label) of `targets`, across the success axis."""
+    for k, (rate, label) in enumerate(targets):
+        draw = axis.axvline if vertical else axis.axhline
+        draw(rate, linewidth=1, label=label, **_TARGET_STYLES[k % len(_TARGET_STYLES)])
+
+
+def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
+                    targets: tuple = CONVERGED_LINE) -> str:
     """Success rate against frames and against wall clock, one line per learned row."""
     plt = _pyplot()
     figure, (by_frames, by_time) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
@@ -68,7 +80,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str)
     by_time.set_xlabel("wall clock (minutes, mean over seeds)")
     by_frames.set_ylabel("held-out success rate")
     for axis in (by_frames, by_time):
-        axis.axhline(CONVERGED_SUCCESS, color="grey", linestyle=":", linewidth=1)
+        _draw_targets(axis, targets)
         axis.set_ylim(-0.02, 1.02)
         axis.grid(alpha=0.3)
     by_frames.legend(fontsize=7, loc="best")
@@ -79,15 +91,17 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str)
     return result
 
 
-def table_chart(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
-    """Success rate of every table row with its 95% interval; baselines in grey."""
+def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
+                targets: tuple = CONVERGED_LINE) -> str:
+    """Success rate of every table row with its 95% interval; baselines in grey; a dotted line
+    per target."""
     plt = _pyplot()
     labels = [s[0] for s in table.success]
     rates = np.array([s[1] for s in table.success])
     errors = np.array([[max(s[1] - s[2], 0) for s in table.success],
                        [max(s[3] - s[1], 0) for s in table.success]])
     colours = ["0.6" if s[4] else "tab:blue" for s in table.success]
-    figure, axis = plt.subplots(figsize=(7.5, 0.35 * len(labels) + 1.4))
+    figure, axis = plt.subplots(figsize=(7.5, 0.35 * len(labels) + 1.7))
     positions = np.arange(len(labels))[::-1]
     axis.barh(positions, rates, xerr=errors, color=colours, capsize=3)
     for position, rate, high in zip(positions, rates, errors[1] + rates):
@@ -95,7 +109,9 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str) -> 
     axis.set_yticks(positions, labels, fontsize=8)
     axis.set_xlim(0, 1.08)  # room for the label right of a bar whose interval ends at 1
     axis.set_xlabel("held-out success rate (learned: IQM over seeds; grey: baselines)")
-    axis.axvline(CONVERGED_SUCCESS, color="grey", linestyle=":", linewidth=1)
+    _draw_targets(axis, targets, vertical=True)
+    # under the x label: inside, it would cover a bar's value
+    axis.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=len(targets))
     axis.grid(axis="x", alpha=0.3)
     axis.set_title(title, fontsize=10)
     figure.tight_layout()
@@ -183,8 +199,7 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
                                     color=colour, alpha=0.18, linewidth=0)
             _draw_frames(by_frames, line, colour, budget * (1.05 + 0.05 * k))
         _draw_scripted(by_success, groups, x_column)
-        by_success.axhline(CONVERGED_SUCCESS, color="grey", linestyle=":", linewidth=1,
-                           label=f"{CONVERGED_SUCCESS:.0%} (converged)")
+        _draw_targets(by_success, CONVERGED_LINE)
         by_success.set_ylim(-0.02, 1.02)
         by_success.set_ylabel("final held-out success rate")
         by_success.set_title("(a) success: IQM over seeds, 95% band", fontsize=9)

@@ -10,6 +10,9 @@ proprioception from the tray camera, random shift, 3-step returns).
 """
 from __future__ import annotations
 
+from functools import partial
+
+from marl_arm.bench.plots import CONVERGED_LINE, learning_curves, table_chart
 from marl_arm.bench.studies._shared import SMOKE_PIXELS, STATE, TASK
 from marl_arm.bench.studies.pixel_recipe import TRAY, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
@@ -27,6 +30,7 @@ from marl_arm.bench.tables import (
 )
 
 PAPER_SUCCESS, PAPER_STEPS = 0.9237, 32
+TARGETS = (*CONVERGED_LINE, (PAPER_SUCCESS, f"the paper's {PAPER_SUCCESS:.2%}"))
 EVALUATIONS = (("cube", {"object_set": "cube"}), ("training objects", {"object_set": "train"}),
                ("test objects", {"object_set": "test"}))
 STATE_LEARNER = "vdn"
@@ -98,6 +102,8 @@ STUDY = Study(
     name="headline", title="The headline: the best learners against the paper's 92.37%",
     tuned=True, budgets=_BUDGETS, rows=_rows, evaluations=EVALUATIONS,
     baseline_columns={"object_set": "trained_on"}, notes=(paper_note,),
+    plots=(("learning_curves.png", partial(learning_curves, targets=TARGETS)),
+           ("success.png", partial(table_chart, targets=TARGETS))),
     columns=(ROW, ("learner", column("algo")), ("observation", column("observation")),
              ("trained on", column("trained_on")), ("frames", column("frames")),
              ("success on its training objects", SUCCESS[1]),
