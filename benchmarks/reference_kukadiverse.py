@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib.metadata
 import importlib.util
 import json
 import os
@@ -42,16 +41,6 @@ def _provenance_module():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def _versions() -> dict:
-    versions = {}
-    for name in PACKAGES:
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = None
-    return versions
 
 
 def measure(seconds: float, image_size: int, num_objects: int, max_steps: int,
@@ -98,7 +87,8 @@ def main() -> None:
                            "actions": "random, discrete (7), height hack", "objects": "train"},
               **measure(args.seconds, args.image_size, args.num_objects, args.max_steps,
                         args.seed),
-              "versions": _versions(), "machine": provenance.machine_info(),
+              "versions": provenance.package_versions(PACKAGES),
+              "machine": provenance.machine_info(),
               "git_commit": provenance.git_commit(),
               "utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
     if args.out:

@@ -58,7 +58,6 @@ on both libraries alike; the load average is recorded before each run.
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import json
 import math
 import os
@@ -75,7 +74,7 @@ from marl_arm.atomic import write_json_atomic, write_text_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.joint_map import decode_single
 from marl_arm.evaluation import evaluate_policy
-from marl_arm.provenance import provenance
+from marl_arm.provenance import package_versions, provenance
 
 ALGOS = ("dqn", "ppo")
 LIBRARIES = ("ours", "sb3")
@@ -165,17 +164,6 @@ def require_sb3() -> None:
     except ImportError:
         print(f"error: {SB3_MISSING}", file=sys.stderr)
         raise SystemExit(2) from None
-
-
-def versions() -> dict:
-    """Installed versions of the packages this comparison depends on."""
-    found = {}
-    for name in VERSIONED:
-        try:
-            found[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            found[name] = None
-    return found
 
 
 def training_env_kwargs() -> dict:
@@ -495,7 +483,7 @@ def main() -> None:
         return
     load = [round(x, 2) for x in os.getloadavg()]
     origin = provenance()
-    origin["versions"] = {**origin["versions"], **versions()}
+    origin["versions"] = {**origin["versions"], **package_versions(VERSIONED)}
     command = "python " + shlex.join(sys.argv)
     rows = []
     for seed in args.seeds:

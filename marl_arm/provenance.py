@@ -67,10 +67,11 @@ def bfloat16_native() -> bool:
     return bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())
 
 
-def package_versions() -> dict:
-    """Installed versions of the packages the figures depend on (None when absent)."""
+def package_versions(names: tuple[str, ...] = PACKAGES) -> dict:
+    """Installed versions of `names` (by default the packages the figures depend on; None when
+    absent)."""
     versions = {}
-    for name in PACKAGES:
+    for name in names:
         try:
             versions[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
