@@ -1,6 +1,7 @@
 """Shared factories: small, fast configurations of the real environment."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -52,3 +53,13 @@ def kill_cli_when(argv: list[str], path: str, timeout_s: float = 300) -> None:
         time.sleep(0.05)
     child.kill()
     child.wait()
+
+
+def write_picks(out, picks: dict, profile: str = "quick") -> None:
+    """A sweep's `picks.json` and `meta.json` under `out/sweep`: algo -> its picked fields, as if
+    a sweep under `profile` had chosen them."""
+    (out / "sweep").mkdir(parents=True)
+    fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1}
+              for algo, chosen in picks.items()}
+    (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
+    (out / "sweep" / "meta.json").write_text(json.dumps({"profile": profile}))

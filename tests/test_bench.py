@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from conftest import kill_cli_when
+from conftest import kill_cli_when, write_picks
 from marl_arm.bench import STUDIES, BenchOptions, plan_jobs, run_study
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.stats import (
@@ -227,8 +227,10 @@ def test_the_wilson_interval_of_no_trials_is_missing():
 @pytest.mark.parametrize("study,profile", [(name, profile) for name in sorted(STUDIES)
                                            for profile in STUDIES[name].budgets])
 def test_baselines_run_on_the_env_config_of_the_learned_rows(study, profile, tmp_path):
-    from marl_arm.trainers import TrainConfig
+    from marl_arm.trainers import ALGORITHMS, TrainConfig
 
+    # every algorithm picked, so that the plan does not hang on how far the committed sweep is
+    write_picks(tmp_path, {algo: {"lr": 1e-3} for algo in ALGORITHMS})
     jobs = plan_jobs(study, profile, 1, str(tmp_path))
     baseline_envs = [ArmGraspConfig(**j["env"]) for j in jobs if j["kind"] == "baseline"]
     for job in (j for j in jobs if j["kind"] == "train"):

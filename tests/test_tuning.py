@@ -8,6 +8,7 @@ import shutil
 
 import pytest
 
+from conftest import write_picks
 from marl_arm.bench import plan_jobs
 from marl_arm.bench.studies.sweep import GRID
 from marl_arm.bench.studies.sweep import STUDY as SWEEP
@@ -48,16 +49,8 @@ def test_every_algorithm_gets_the_same_search_budget():
     assert SWEEP.budget("quick").seeds >= 3
 
 
-def _write_picks(out, picks: dict, profile: str = "quick") -> None:
-    (out / "sweep").mkdir(parents=True)
-    fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1}
-              for algo, chosen in picks.items()}
-    (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
-    (out / "sweep" / "meta.json").write_text(json.dumps({"profile": profile}))
-
-
 def test_a_tuned_study_trains_with_the_picks_and_its_rows_own_fields_win(tmp_path):
-    _write_picks(tmp_path, {"dqn": {"lr": 3e-3, "n_steps": 3, "replay": True}})
+    write_picks(tmp_path, {"dqn": {"lr": 3e-3, "n_steps": 3, "replay": True}})
     jobs = plan_jobs("replay", "quick", 1, str(tmp_path))
     trained = {job["label"]: job["train"] for job in jobs if job["kind"] == "train"}
     assert {train["lr"] for train in trained.values()} == {3e-3}
@@ -69,13 +62,13 @@ def test_a_tuned_study_trains_with_the_picks_and_its_rows_own_fields_win(tmp_pat
 
 
 def test_a_tuned_study_without_a_pick_for_its_algorithm_is_refused(tmp_path):
-    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}, "iql": {}})
+    write_picks(tmp_path, {"dqn": {"lr": 1e-3}, "iql": {}})
     with pytest.raises(ValueError, match=r"needs the sweep's picks for \['iql', 'ppo'\]"):
         read_picks(str(tmp_path), "action-space", ["dqn", "ppo", "iql"])
 
 
 def test_the_picks_of_a_smoke_sweep_tune_nothing(tmp_path):
-    _write_picks(tmp_path, {"dqn": {"lr": 1e-3}}, profile="smoke")
+    write_picks(tmp_path, {"dqn": {"lr": 1e-3}}, profile="smoke")
     with pytest.raises(ValueError, match="comes from its 'smoke' profile"):
         read_picks(str(tmp_path), "replay", ["dqn"])
 
@@ -100,7 +93,7 @@ def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_p
 
 def test_the_picks_tune_the_state_rows_only(tmp_path):
     """The sweep is on state: a tuned study's pixel rows keep their recipe's learning rate."""
-    _write_picks(tmp_path, {"dqn": {"lr": 3e-3}, "vdn": {"lr": 3e-3}})
+    write_picks(tmp_path, {"dqn": {"lr": 3e-3}, "vdn": {"lr": 3e-3}})
     trained = [job["train"] for job in plan_jobs("headline", "quick", 1, str(tmp_path))
                if job["kind"] == "train"]
     assert {t["obs_type"]: t.get("lr") for t in trained} == {"state": 3e-3,
