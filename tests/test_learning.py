@@ -1,7 +1,9 @@
 """Learning, end to end: on the easy setting (the cube, 3 joints) a short seeded DQN run beats the
 random controller on the same held-out episodes by a clear margin, from the state vector and from
-the camera image alone."""
+the camera image alone (that one, about a minute, runs with `-m slow`)."""
 from __future__ import annotations
+
+import pytest
 
 from baselines import POLICIES, evaluate_policy
 from marl_arm.envs.arm_grasp import ArmGraspEnv
@@ -23,6 +25,7 @@ def test_a_short_dqn_run_beats_the_random_controller(tmp_path):
     assert low > random.success_rate
 
 
+@pytest.mark.slow
 def test_a_short_dqn_run_from_pixels_beats_the_random_controller(tmp_path):
     """The small CNN on a 32x32 image, 4,000 frames (about 45 s on 2 idle cores): 0.50 where
     random succeeds in about 0.05 of episodes when this was written."""

@@ -8,13 +8,18 @@ runs beat another's, and performance profiles (the share of runs above each thre
 rliable 1.2.0 draws its bootstrap indices from NumPy's global legacy generator and ignores its
 `random_state` argument for them, so every call here seeds that generator and restores it after:
 the same scores give the same interval in any process, and nobody else's draws are disturbed.
+
+The bootstrap calls its statistic once per resample (2,000 times an interval), and rliable's
+IQM and probability of improvement spend most of each call in SciPy's argument handling. So the
+statistics are computed here with the same arithmetic, bit for bit (`tests/test_stats.py`):
+rliable still draws every resample, at a tenth of the cost.
 """
 from __future__ import annotations
 
 import contextlib
 
 import numpy as np
-from rliable import library, metrics
+from rliable import library
 
 BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0
@@ -37,10 +42,29 @@ def _finite(scores) -> np.ndarray:
     return values[~np.isnan(values)].reshape(-1, 1)
 
 
+def _iqm(scores: np.ndarray) -> float:
+    """`rliable.metrics.aggregate_iqm` of finite `scores` (any shape, at least one value): the
+    same partition and mean as its `scipy.stats.trim_mean(scores, 0.25, axis=None)`."""
+    values = scores.ravel()
+    cut = int(0.25 * values.size)
+    kept = np.partition(values, (cut, values.size - cut - 1))[cut:values.size - cut]
+    return np.mean(kept)
+
+
+def _improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """`rliable.metrics.probability_of_improvement` of two (runs, 1) finite score matrices: the
+    Mann-Whitney U of X over Y (pairs won, ties counting half) over the number of pairs."""
+    x, y = x[:, 0], y[:, 0]
+    if np.array_equal(x, y):
+        return 0.5
+    wins = (x[:, None] > y[None, :]).sum() + 0.5 * (x[:, None] == y[None, :]).sum()
+    return wins / (x.size * y.size)
+
+
 def iqm(scores) -> float:
     """Interquartile mean of the 1-D `scores` (NaNs dropped); NaN when nothing is left."""
     values = _finite(scores)
-    return float(metrics.aggregate_iqm(values)) if values.size else float("nan")
+    return float(_iqm(values)) if values.size else float("nan")
 
 
 def iqm_interval(scores, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
@@ -54,7 +78,7 @@ def iqm_interval(scores, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
         return float("nan"), float("nan"), float("nan")
     with _seeded(seed):
         points, intervals = library.get_interval_estimates(
-            {"row": values}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
+            {"row": values}, lambda s: np.array([_iqm(s)]), reps=reps,
             confidence_interval_size=CONFIDENCE)
     low, high = intervals["row"][:, 0]
     return float(points["row"][0]), float(low), float(high)
@@ -86,8 +110,8 @@ def probability_of_improvement(scores_x, scores_y, reps: int = BOOTSTRAP_REPS,
     """(P(X > Y), low, high): the chance that a run of X scores above a run of Y (ties count
     half; Mann-Whitney U over all pairs), with a bootstrap 95% interval resampling X's and Y's
     runs independently. `scores_x` and `scores_y` are 1-D; their lengths may differ."""
-    return _two_sample_interval("probability_of_improvement", metrics.probability_of_improvement,
-                                scores_x, scores_y, reps, seed)
+    return _two_sample_interval("probability_of_improvement", _improvement, scores_x, scores_y,
+                                reps, seed)
 
 
 def iqm_difference(scores_x, scores_y, reps: int = BOOTSTRAP_REPS, seed: int = BOOTSTRAP_SEED
@@ -95,7 +119,7 @@ def iqm_difference(scores_x, scores_y, reps: int = BOOTSTRAP_REPS, seed: int = B
     """(IQM(X) - IQM(Y), low, high) with a bootstrap 95% interval resampling X's and Y's runs
     independently; the same inputs as `probability_of_improvement`."""
     return _two_sample_interval(
-        "iqm_difference", lambda a, b: metrics.aggregate_iqm(a) - metrics.aggregate_iqm(b),
+        "iqm_difference", lambda a, b: _iqm(a) - _iqm(b),
         scores_x, scores_y, reps, seed)
 
 
