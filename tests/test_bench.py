@@ -368,6 +368,36 @@ def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys
         (study_dir / "table.md").read_text()
 
 
+def test_a_table_resumed_across_commits_names_them_and_says_whether_it_is_current(tmp_path):
+    """The headline was trained by three invocations at three commits: its header names all
+    three, and says "Current" only while every run's hash is its algorithm's current one."""
+    from marl_arm.bench.report import regenerate
+
+    study_dir = tmp_path / "headline"
+    study_dir.mkdir()
+    shutil.copy(os.path.join(REPO, "results", "headline", "meta.json"), study_dir)
+    meta = json.loads((study_dir / "meta.json").read_text())
+    commits = [invocation["git_commit"] for invocation in meta["invocations"]]
+    assert len(set(commits)) == 3
+    rows = [json.loads(line) for line in
+            open(os.path.join(REPO, "results", "headline", "runs.jsonl"))]
+
+    def redraw(hash_of):
+        with open(study_dir / "runs.jsonl", "w") as stream:
+            for row in rows:
+                stream.write(json.dumps({**row, "code_hash": hash_of(row)}) + "\n")
+        regenerate(str(study_dir))
+        return (study_dir / "table.md").read_text().split("\n| ")[0]
+
+    current = redraw(lambda row: code_hash(row.get("algo") if row["kind"] == "final" else None))
+    assert "3 invocations at commits " + ", ".join(f"`{c}`" for c in commits) in current
+    assert "**Current**" in current and "**Stale**" not in current
+    stale = redraw(lambda row: "0" * 64 if row.get("algo") == "vdn" else
+                   code_hash(row.get("algo") if row["kind"] == "final" else None))
+    assert "**Stale**" in stale and "**Current**" not in stale
+    assert "rows vdn, state, cube, vdn, state, training objects were trained" in stale
+
+
 def test_rows_picks_a_subset_of_a_study_by_label(tmp_path):
     jobs = plan_jobs("action-space", "quick", 2, str(tmp_path), rows=("dqn", "vdn"))
     assert sorted({j["label"] for j in jobs if j["kind"] == "train"}) == ["dqn", "vdn"]

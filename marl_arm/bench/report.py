@@ -75,6 +75,18 @@ def _previous_invocations(meta_path: str, profile: str, budget: dict,
                                         "git_commit", "utc") if key in meta}]
 
 
+def _commits(meta: dict) -> str:
+    """The commits the study's runs were trained at: that of each invocation in its history
+    (a study resumed across sessions is trained at several), or the one of a meta.json written
+    before the history was kept."""
+    commits = list(dict.fromkeys(invocation.get("git_commit") for invocation
+                                 in meta.get("invocations", ()))) or [meta.get("git_commit")]
+    if len(commits) == 1:
+        return f"commit `{commits[0]}`"
+    return (f"{len(meta['invocations'])} invocations at commits "
+            + ", ".join(f"`{commit}`" for commit in commits))
+
+
 def regenerate(study_dir: str) -> dict:
     """Recompute the table, plots and marl-eval export of `study_dir` from its files."""
     meta_path = os.path.join(study_dir, META_NAME)
@@ -89,13 +101,17 @@ def regenerate(study_dir: str) -> dict:
     budget = f"{frames} frames per run" if frames else "each row's frames"
     header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
               f"{meta['seeds']}, {budget}), "
-              f"commit `{meta['git_commit']}`, {meta['utc']}, {meta['machine']['cpu']} "
+              f"{_commits(meta)}, {meta['utc']}, {meta['machine']['cpu']} "
               f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
               f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
               f"every number below is computed from `runs.jsonl`.\n\n")
     stale = stale_reason(meta, rows)
     if stale:
         header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"
+    elif len(meta.get("invocations", ())) > 1:
+        header += ("**Current** (as of this table's last redraw): every run was trained with "
+                   "the current training code of its algorithm (the `code_hash` it records), "
+                   "whichever commit it was trained at.\n\n")
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
