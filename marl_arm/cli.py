@@ -174,7 +174,8 @@ def _add_bench_parsers(commands) -> None:
                        help="run each job as a Ray task on this cluster ('local' starts one)")
     bench.add_argument("--out", default="results", help="results folder (default: results)")
     bench.add_argument("--rows", nargs="+", default=None, metavar="LABEL",
-                       help="run only these rows of the study, by label (default: all)")
+                       help="train only these rows of the study, by label (default: all); "
+                            "the table it redraws keeps the other rows' finished runs")
     bench.add_argument("--plan", action="store_true",
                        help="print the runs and frames it would train, and the hours they "
                             "would take at the speed committed runs measured; run nothing")

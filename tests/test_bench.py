@@ -409,6 +409,18 @@ def test_rows_picks_a_subset_of_a_study_by_label(tmp_path):
         BenchOptions(study="all", rows=("dqn",))
 
 
+def test_an_invocation_of_some_rows_redraws_the_whole_table(smoke, tmp_path):
+    """`--rows` fills in rows; the table it writes keeps every row the study has finished."""
+    shutil.copytree(smoke / "joints", tmp_path / "joints")
+    first = get_study("joints").rows("smoke")[0].label
+    _bench("joints", tmp_path, rows=(first,))
+    assert _comparable_cells(tmp_path / "joints") == _comparable_cells(smoke / "joints")
+    assert _comparable_rows(tmp_path / "joints") == _comparable_rows(smoke / "joints")
+    meta = json.loads((tmp_path / "joints" / "meta.json").read_text())
+    assert set(meta["rows"]) == {spec.label for spec in get_study("joints").rows("smoke")}
+    assert len(meta["invocations"]) == 2  # the same declaration: its history goes on
+
+
 def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
     from marl_arm.bench.studies.headline import EVALUATIONS
 

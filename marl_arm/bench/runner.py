@@ -137,12 +137,40 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     # the history of invocations, read and rewritten)
     report_claim = claim(os.path.join(study_dir, "runs"), wait=True, name="report.lock")
     try:
-        return _write_study_files(study_name, options, jobs, study_dir, command, origin, {
+        return _write_study_files(study_name, options, _table_jobs(study_name, options, jobs),
+                                  study_dir, command, origin, {
             "jobs_run_this_invocation": len(pending) - len(waited_for) - derived,
             "jobs_taken_from_other_studies": derived,
             "seconds_this_invocation": round(time.perf_counter() - started, 1)})
     finally:
         report_claim.release()
+
+
+def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> list[dict]:
+    """The jobs the study's files are written from: `jobs`, and under `--rows` every other row
+    of the study too, so that an invocation that fills in some rows redraws the whole table
+    with the runs the others have finished, in the study's order (seed by seed, then the
+    baselines). The other rows count the profile's seeds or `--seeds`, the more; a row that
+    cannot be planned now (its algorithm has no pick yet) is left out, and the reason said."""
+    if options.rows is None:
+        return jobs
+    study = get_study(study_name)
+    seeds = max(options.seeds or 0, study.budget(options.profile).seeds)
+    every = {job["run_dir"]: job for job in jobs}
+    for spec in study.rows(options.profile):
+        if spec.label in options.rows:
+            continue
+        try:
+            planned = plan_jobs(study_name, options.profile, seeds, options.out, (spec.label,))
+        except ValueError as error:
+            print(f"marl-arm bench: row {spec.label!r} is left out of the table: {error}",
+                  file=sys.stderr)
+            continue
+        for job in planned:
+            every.setdefault(job["run_dir"], job)
+    order = {spec.label: index for index, spec in enumerate(study.rows(options.profile))}
+    return sorted(every.values(), key=lambda job: (job["kind"] == "baseline", job["seed"],
+                                                   order.get(job["label"], 0)))
 
 
 def _was_derived(job: dict) -> bool:
