@@ -6,8 +6,9 @@ divides each other unfinished run's frames by the training frames per second tha
 committed runs of the same learner and observation measured (`<out>/*/runs.jsonl` with its
 `meta.json`, else the repository's `results/`: the final row's frames over its training wall
 clock; the median over runs), so it speaks for the machine those runs were trained on and
-leaves out the final evaluations. A learner nothing measured yet is named as such, not
-guessed.
+leaves out the final evaluations. A learner not yet measured in a setting is estimated from
+its rate in another and the ratio of the two settings' rates for a learner measured in both;
+one with neither is named as such, not guessed.
 """
 from __future__ import annotations
 
@@ -56,6 +57,32 @@ def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
     return {key: (float(np.median(values)), len(values)) for key, values in rates.items()}
 
 
+def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
+    """Training frames/s for `key` and how it was found: measured, or, for a learner not yet
+    measured in this setting (observation, model, precision), its rate in a setting it was
+    measured in times the ratio of the two settings' rates for a learner measured in both
+    (the pair with the most runs behind it); (None, "") when neither exists."""
+    if key in rates:
+        rate, runs = rates[key]
+        return rate, f"measured over {runs} committed runs"
+    algo, setting = key[0], key[1:]
+    candidates = []
+    for (other_algo, *other_setting), (own_rate, own_runs) in rates.items():
+        if other_algo != algo:
+            continue
+        for reference in {measured[0] for measured in rates} - {algo}:
+            there = rates.get((reference, *setting))
+            here = rates.get((reference, *other_setting))
+            if there and here:
+                candidates.append((min(own_runs, there[1], here[1]),
+                                   own_rate * there[0] / here[0], reference, other_setting))
+    if not candidates:
+        return None, ""
+    _, rate, reference, other_setting = max(candidates, key=lambda c: c[0])
+    return rate, (f"estimated ({algo}'s {', '.join(map(str, other_setting))} rate times "
+                  f"{reference}'s ratio between the two settings)")
+
+
 def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
     """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
     hours they would take at the measured rates."""
@@ -78,11 +105,10 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
     hours, unknown = 0.0, []
     for key, frames in groups.items():
         name = ", ".join(str(value) for value in key)
-        if key in rates:
-            rate, runs = rates[key]
+        rate, how = _rate(key, rates)
+        if rate:
             hours += sum(frames) / rate / 3600
-            speed = (f"{rate:.1f} frames/s measured over {runs} committed runs: about "
-                     f"{sum(frames) / rate / 3600:.1f} h")
+            speed = f"{rate:.1f} frames/s {how}: about {sum(frames) / rate / 3600:.1f} h"
         else:
             unknown.append(name)
             speed = "no committed run measured its speed"
