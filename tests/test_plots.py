@@ -1,6 +1,7 @@
-"""The question plots: success and convergence against a numeric column (`lines_against`), and
-the rows' intervals beside their probabilities of improvement (`improvement_chart`), drawn from
-hand-made `runs.jsonl` rows whose figures are known."""
+"""The question plots: success and convergence against a numeric column (`lines_against`, and
+one panel per learner: `panels_against`), and the rows' intervals beside their probabilities of
+improvement (`improvement_chart`), drawn from hand-made `runs.jsonl` rows whose figures are
+known."""
 from __future__ import annotations
 
 import os
@@ -8,7 +9,15 @@ import os
 import numpy as np
 import pytest
 
-from marl_arm.bench.plots import improvement_chart, lines, lines_against
+from marl_arm.bench import plots
+from marl_arm.bench.plots import (
+    MAX_CURVES,
+    improvement_chart,
+    learning_curves,
+    lines,
+    lines_against,
+    panels_against,
+)
 from marl_arm.bench.stats import improvement_matrix, probability_of_improvement
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.study import Budget, Study
@@ -86,6 +95,60 @@ def test_lines_against_draws_both_panels_into_a_png(tmp_path, baselines_per_x, l
     assert path == str(tmp_path / "plots" / "joints.png")
     assert (tmp_path / "plots" / "joints.png").read_bytes()[:8] == PNG
     assert not (tmp_path / "plots" / "joints.png.tmp.png").exists()  # saved atomically
+
+
+def test_panels_against_draws_one_panel_per_learner_and_stars_the_marked_point(tmp_path,
+                                                                             monkeypatch):
+    """The sweep's figure: dqn and vdn at two learning rates and two knob values each; the
+    panel of each learner has its two lines, and the star sits on the marked point."""
+    rows = []
+    for algo, finals in (("dqn", (0.5, 0.6, 0.9, 0.7)), ("vdn", (0.2, 0.95, 0.4, 0.3))):
+        for k, (lr, knob) in enumerate(((1e-3, "n=1"), (3e-3, "n=1"), (1e-3, "n=3"),
+                                        (3e-3, "n=3"))):
+            rows += _learned(f"{algo} {lr} {knob}", {"algo": algo, "lr": lr, "knob": knob},
+                             algo, [finals[k]] * 3, [1000, 2000, None])
+    rows += _baseline("scripted", {}, 18)
+    groups, table = _groups_and_table(rows)
+    drawn = []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure)
+                        or save(figure, path))
+    draw = panels_against("lr", "knob", "algo", "lr", log_x=True,
+                          marked=lambda groups: {"dqn": (1e-3, "n=3"), "vdn": (3e-3, "n=1")})
+    path = draw(groups, table, "Sweep", str(tmp_path / "sweep.png"))
+    assert open(path, "rb").read()[:8] == PNG
+    axes = {axis.get_title(): axis for axis in drawn[0].axes if axis.get_title()}
+    assert set(axes) == {"dqn", "vdn"}
+    for algo, (x, y) in (("dqn", (1e-3, 0.9)), ("vdn", (3e-3, 0.95))):
+        lines_drawn = axes[algo].get_lines()
+        assert [line.get_label() for line in lines_drawn
+                if line.get_label().startswith("n=")] == ["n=1", "n=3"]
+        stars = [line for line in lines_drawn if line.get_marker() == "*"]
+        assert len(stars) == 1
+        assert stars[0].get_xdata().tolist() == [x]
+        assert stars[0].get_ydata().tolist() == pytest.approx([y])
+
+
+def test_learning_curves_past_the_legible_count_get_one_panel_per_learner(tmp_path,
+                                                                         monkeypatch):
+    rows = []
+    for algo in ("dqn", "vdn"):
+        for k in range(MAX_CURVES // 2 + 1):  # MAX_CURVES + 2 rows in all
+            rows += _learned(f"{algo} point={k}", {"algo": algo}, algo, [0.5] * 3,
+                             [1000, 2000, None])
+    groups, table = _groups_and_table(rows)
+    drawn = []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure)
+                        or save(figure, path))
+    learning_curves(groups, table, "Sweep", str(tmp_path / "curves.png"))
+    panels = [axis for axis in drawn[0].axes if axis.get_title()]
+    assert [axis.get_title() for axis in panels] == ["dqn", "vdn"]
+    labelled = [line.get_label() for line in panels[0].get_lines()
+                if line.get_label().startswith("point=")]
+    assert labelled == [f"point={k} (3 seeds)" for k in range(MAX_CURVES // 2 + 1)]
+    learning_curves(groups[:MAX_CURVES], table, "Few", str(tmp_path / "few.png"))
+    assert not any(axis.get_title() for axis in drawn[1].axes)  # frames and wall clock
 
 
 def test_a_row_that_wins_on_every_seed_has_probability_one_of_improving():

@@ -1,5 +1,6 @@
 """The study plots: learning curves (mean over seeds with a 95% bootstrap band), the table chart,
-success and convergence against a numeric column (`lines_against`), and the rows' intervals
+success and convergence against a numeric column (`lines_against`, or one panel per learner:
+`panels_against`), and the rows' intervals
 beside their probabilities of improvement (`improvement_chart`).
 
 Every figure is drawn from `runs.jsonl` rows (through `tables.group_rows`) and written atomically;
@@ -59,10 +60,16 @@ def _draw_targets(axis, targets: tuple, vertical: bool = False) -> None:
         draw(rate, linewidth=1, label=label, **_TARGET_STYLES[k % len(_TARGET_STYLES)])
 
 
+MAX_CURVES = 10  # learned rows one pair of axes shows legibly; more: one panel per learner
+
+
 def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
                     targets: tuple = CONVERGED_LINE) -> str:
-    """Success rate against frames and against wall clock, one line per learned row."""
+    """Success rate against frames and against wall clock, one line per learned row; past
+    `MAX_CURVES` rows, against frames in one panel per learner (`_learning_curves_by_algo`)."""
     plt = _pyplot()
+    if sum(g.kind == "learned" for g in groups) > MAX_CURVES:
+        return _learning_curves_by_algo(plt, groups, title, path, targets)
     figure, (by_frames, by_time) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     colours = plt.get_cmap("tab10")
     for k, group in enumerate(g for g in groups if g.kind == "learned"):
@@ -85,6 +92,47 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
         axis.grid(alpha=0.3)
     by_frames.legend(fontsize=7, loc="best")
     figure.suptitle(f"{title}: mean over seeds, 95% bootstrap band")
+    figure.tight_layout()
+    result = _save(figure, path)
+    plt.close(figure)
+    return result
+
+
+def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
+                             targets: tuple) -> str:
+    """Success rate against frames, one panel per learner (four to a row), one line per learned
+    row of that learner with its 95% bootstrap band."""
+    by_algo: dict = {}
+    for group in groups:
+        if group.kind == "learned" and _aligned_curves(group) is not None:
+            by_algo.setdefault(group.finals[0]["algo"], []).append(group)
+    columns = min(4, max(len(by_algo), 1))
+    rows = -(-len(by_algo) // columns)
+    # wide enough for the title over two panels
+    figure, axes = plt.subplots(rows, columns, figsize=(max(3.4 * columns, 9), 3.2 * rows),
+                                squeeze=False, sharey=True)
+    colours = plt.get_cmap("tab10")
+    for axis, (algo, members) in zip(axes.flat, by_algo.items()):
+        for k, group in enumerate(members):
+            frames, _, success = _aligned_curves(group)
+            mean, low, high = mean_band(success)
+            label = group.label.removeprefix(algo).strip() or algo
+            axis.plot(frames, mean, marker="o", markersize=3, color=colours(k % 10),
+                      label=f"{label} ({success.shape[0]} seeds)")
+            axis.fill_between(frames, low, high, color=colours(k % 10), alpha=0.15,
+                              linewidth=0)
+        _draw_targets(axis, targets)
+        axis.set_title(algo, fontsize=10)
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_xlabel("environment frames", fontsize=8)
+        axis.tick_params(labelsize=7)
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=6, loc="lower right")
+    for axis in axes[:, 0]:
+        axis.set_ylabel("held-out success rate")
+    for axis in list(axes.flat)[len(by_algo):]:
+        axis.axis("off")
+    figure.suptitle(f"{title}: mean over seeds, 95% bootstrap band", fontsize=11)
     figure.tight_layout()
     result = _save(figure, path)
     plt.close(figure)
@@ -220,6 +268,91 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
             axis.set_xticks(xs, [f"{x:g}" for x in xs])
             axis.set_xlabel(x_label)
             axis.grid(alpha=0.3)
+        figure.suptitle(title)
+        figure.tight_layout()
+        result = _save(figure, path)
+        plt.close(figure)
+        return result
+    return draw
+
+
+def panels_against(x_column: str, series_column: str, facet_column: str, x_label: str,
+                   log_x: bool = False, marked=None):
+    """A `draw(groups, table, title, path)` of one panel pair per value of `facet_column` (the
+    sweep: one per algorithm, in table order), four to a row: above, final held-out success
+    against the numeric `x_column`, one line per value of `series_column` with its 95% band,
+    the scripted baseline and the 80% line; below, frames to `CONVERGED_SUCCESS` as in
+    `lines_against` (b). `marked(groups)`, if given, maps a facet value to the (x, series
+    value) starred in its panel (the sweep: each algorithm's pick)."""
+    def draw(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
+        plt = _pyplot()
+        facets = list(dict.fromkeys(g.columns[facet_column] for g in groups
+                                    if g.kind == "learned" and facet_column in g.columns))
+        columns = min(4, max(len(facets), 1))
+        rows = -(-(len(facets) + 1) // columns)  # one slot more: the shared legend
+        figure, axes = plt.subplots(
+            2 * rows, columns, figsize=(3.3 * columns, 3.6 * rows), squeeze=False,
+            gridspec_kw={"height_ratios": [2.2, 1] * rows})
+        budget = max((r["frames"] for g in groups if g.kind == "learned" for r in g.finals),
+                     default=0)
+        stars = marked(groups) if marked else {}
+        colours = plt.get_cmap("tab10")
+        for k, facet in enumerate(facets):
+            above, below = axes[2 * (k // columns), k % columns], \
+                axes[2 * (k // columns) + 1, k % columns]
+            members = [g for g in groups if g.kind == "baseline"
+                       or g.columns.get(facet_column) == facet]
+            found = lines(members, x_column, series_column)
+            handles = []  # the panel's own lines; the shared key names the rest
+            for j, (name, line) in enumerate(found.items()):
+                series = name.rsplit(" (", 1)[0]
+                handles += above.plot(line.x, line.success[:, 0], marker="o", markersize=4,
+                                      color=colours(j), label=series)
+                above.fill_between(line.x, line.success[:, 1], line.success[:, 2],
+                                   color=colours(j), alpha=0.18, linewidth=0)
+                _draw_frames(below, line, colours(j), budget * (1.05 + 0.1 * j))
+                if stars.get(facet, (None, None))[1] == series:
+                    x = stars[facet][0]
+                    y = line.success[list(line.x).index(x), 0]
+                    above.plot(x, y, marker="*", markersize=15, color=colours(j),
+                               markeredgecolor="black", linestyle="none")
+            _draw_scripted(above, groups, x_column)
+            _draw_targets(above, CONVERGED_LINE)
+            above.set_ylim(-0.02, 1.02)
+            above.set_title(str(facet), fontsize=10)
+            above.legend(handles=handles, fontsize=7, loc="lower right")
+            below.axhline(budget, color="grey", linestyle=":", linewidth=1)
+            below.set_ylim(0, budget * 1.3)
+            below.set_xlabel(x_label, fontsize=8)
+            if k % columns == 0:
+                above.set_ylabel("final held-out success")
+                below.set_ylabel(f"frames to {CONVERGED_SUCCESS:.0%}")
+            xs = sorted({x for line in found.values() for x in line.x})
+            for axis in (above, below):
+                if log_x:
+                    axis.set_xscale("log")
+                    axis.minorticks_off()  # the ticks are the measured values
+                axis.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=7)
+                axis.tick_params(axis="y", labelsize=7)
+                axis.grid(alpha=0.3)
+        for k in range(len(facets), rows * columns):  # the spare slots: one holds the key
+            for axis in (axes[2 * (k // columns), k % columns],
+                         axes[2 * (k // columns) + 1, k % columns]):
+                axis.axis("off")
+        key = axes[2 * (len(facets) // columns), len(facets) % columns]
+        handles = [plt.Line2D([], [], color="0.45", linestyle="--", label=f"{SCRIPTED} baseline"),
+                   plt.Line2D([], [], color="grey", linestyle=":",
+                              label=f"{CONVERGED_SUCCESS:.0%} (above) / training budget "
+                                    "(below)"),
+                   plt.Line2D([], [], color="0.3", marker="x", linestyle="none",
+                              label="no seed reached 80%")]
+        if marked:
+            handles.append(plt.Line2D([], [], color="0.3", marker="*", markersize=12,
+                                      markeredgecolor="black", linestyle="none",
+                                      label="the pick"))
+        key.legend(handles=handles, loc="center", fontsize=8,
+                   title="bands: 95% interval (IQM over seeds)\nbelow: median frames to 80%\n"
+                         "over the seeds that did (did/run)", title_fontsize=8)
         figure.suptitle(title)
         figure.tight_layout()
         result = _save(figure, path)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import replace
 from itertools import product
 
-from marl_arm.bench.plots import lines_against
+from marl_arm.bench.plots import lines_against, panels_against
 from marl_arm.bench.studies._shared import (
     ACTION_SPACE_ALGOS,
     STATE,
@@ -58,11 +58,20 @@ def _rows(profile: str) -> list[RunSpec]:
 
 
 def success_against_lr(groups: list[RowGroup], table, title: str, path: str) -> str:
-    """Success and frames to 80% against the learning rate, one line per algorithm and knob
-    value (per algorithm for sweeps from before the knob)."""
-    series = "knob" if any("knob" in g.columns for g in groups) else "algo"
-    return lines_against("lr", series, "Adam learning rate", log_x=True)(groups, table, title,
-                                                                          path)
+    """One panel per algorithm: success and frames to 80% against the learning rate, one line
+    per knob value, the pick starred (one line per algorithm for sweeps from before the
+    knob)."""
+    if not any("knob" in g.columns for g in groups):
+        return lines_against("lr", "algo", "Adam learning rate", log_x=True)(groups, table,
+                                                                              title, path)
+    return panels_against("lr", "knob", "algo", "Adam learning rate", log_x=True,
+                          marked=_picked_points)(groups, table, title, path)
+
+
+def _picked_points(groups: list[RowGroup]) -> dict:
+    """algo -> (learning rate, knob) of its pick, as `panels_against` stars it."""
+    return {algo: (float(pick["fields"]["lr"]), _knob(pick["fields"]))
+            for algo, pick in pick_configurations(groups, GRID).items()}
 
 
 def _budgets() -> dict:
