@@ -149,20 +149,23 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
     errors = np.array([[max(s[1] - s[2], 0) for s in table.success],
                        [max(s[3] - s[1], 0) for s in table.success]])
     colours = ["0.6" if s[4] else "tab:blue" for s in table.success]
-    figure, axis = plt.subplots(figsize=(7.5, 0.35 * len(labels) + 1.7))
+    height = 0.35 * len(labels) + 1.7  # inches
+    figure, axis = plt.subplots(figsize=(7.5, height))
     positions = np.arange(len(labels))[::-1]
     axis.barh(positions, rates, xerr=errors, color=colours, capsize=3)
     for position, rate, high in zip(positions, rates, errors[1] + rates):
         axis.text(high + 0.01, position, f"{rate:.2f}", va="center", fontsize=7)
     axis.set_yticks(positions, labels, fontsize=8)
+    axis.set_ylim(-0.6, len(labels) - 0.4)  # no margin that grows with the number of bars
     axis.set_xlim(0, 1.08)  # room for the label right of a bar whose interval ends at 1
     axis.set_xlabel("held-out success rate (learned: IQM over seeds; grey: baselines)")
     _draw_targets(axis, targets, vertical=True)
-    # under the x label: inside, it would cover a bar's value
-    axis.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=len(targets))
+    # under the x label (inside, it would cover a bar's value), a fixed 0.35 inch strip
+    figure.legend(*axis.get_legend_handles_labels(), fontsize=7, loc="lower center",
+                  ncol=len(targets))
     axis.grid(axis="x", alpha=0.3)
     axis.set_title(title, fontsize=10)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.35 / height, 1, 1))
     result = _save(figure, path)
     plt.close(figure)
     return result
