@@ -79,13 +79,16 @@ def package_versions(names: tuple[str, ...] = PACKAGES) -> dict:
     return versions
 
 
-def git_commit() -> str | None:
-    """The commit of the working tree, with `-dirty` when it has uncommitted changes."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+def git_commit(root: str | None = None) -> str | None:
+    """The commit of the working tree at `root` (default: this checkout), with `-dirty` when
+    files it tracks outside `results/` have uncommitted changes (a study in flight rewrites its
+    own tables there: that is not a change of the code that trains it)."""
+    root = root or os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                                 text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":(exclude)results"],
                                cwd=root, capture_output=True, text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None

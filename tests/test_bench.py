@@ -6,6 +6,7 @@ import csv
 import json
 import os
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -447,3 +448,23 @@ def test_plot_all_redraws_the_studies_that_ran_and_names_the_others(tmp_path, ca
     assert f"replay: {study_dir / 'table.md'}, plots/" in out
     assert f"headline: not run yet (no {tmp_path / 'headline' / 'meta.json'})" in out
     assert (study_dir / "table.md").exists() and not (tmp_path / "headline").exists()
+
+
+def test_a_commit_is_dirty_by_its_code_not_by_the_tables_a_study_rewrites(tmp_path):
+    from marl_arm.provenance import git_commit
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "table.md").write_text("old table\n")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "first")
+    clean = git_commit(str(tmp_path))
+    assert len(clean) == 40
+    (tmp_path / "results" / "table.md").write_text("a study in flight rewrote it\n")
+    assert git_commit(str(tmp_path)) == clean
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert git_commit(str(tmp_path)) == clean + "-dirty"
