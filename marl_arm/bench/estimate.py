@@ -70,10 +70,10 @@ def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
     for (other_algo, *other_setting), (own_rate, own_runs) in rates.items():
         if other_algo != algo:
             continue
-        for reference in {measured[0] for measured in rates} - {algo}:
+        for reference in sorted({measured[0] for measured in rates} - {algo}):
             there = rates.get((reference, *setting))
             here = rates.get((reference, *other_setting))
-            if there and here:
+            if there and here and here[0] > 0:
                 candidates.append((min(own_runs, there[1], here[1]),
                                    own_rate * there[0] / here[0], reference, other_setting))
     if not candidates:

@@ -68,7 +68,8 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
     """Success rate against frames and against wall clock, one line per learned row; past
     `MAX_CURVES` rows, against frames in one panel per learner (`_learning_curves_by_algo`)."""
     plt = _pyplot()
-    if sum(g.kind == "learned" for g in groups) > MAX_CURVES:
+    if sum(g.kind == "learned" and _aligned_curves(g) is not None
+           for g in groups) > MAX_CURVES:
         return _learning_curves_by_algo(plt, groups, title, path, targets)
     figure, (by_frames, by_time) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     colours = plt.get_cmap("tab10")
@@ -116,7 +117,7 @@ def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
         for k, group in enumerate(members):
             frames, _, success = _aligned_curves(group)
             mean, low, high = mean_band(success)
-            label = group.label.removeprefix(algo).strip() or algo
+            label = group.label.removeprefix(algo + " ").strip() or algo
             axis.plot(frames, mean, marker="o", markersize=3, color=colours(k % 10),
                       label=f"{label} ({success.shape[0]} seeds)")
             axis.fill_between(frames, low, high, color=colours(k % 10), alpha=0.15,
@@ -314,7 +315,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
                 above.fill_between(line.x, line.success[:, 1], line.success[:, 2],
                                    color=colours(j), alpha=0.18, linewidth=0)
                 _draw_frames(below, line, colours(j), budget * (1.05 + 0.1 * j))
-                if stars.get(facet, (None, None))[1] == series:
+                if stars.get(facet, (None, None))[1] == series and stars[facet][0] in line.x:
                     x = stars[facet][0]
                     y = line.success[list(line.x).index(x), 0]
                     above.plot(x, y, marker="*", markersize=15, color=colours(j),
@@ -325,7 +326,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
             above.set_title(str(facet), fontsize=10)
             above.legend(handles=handles, fontsize=7, loc="lower right")
             below.axhline(budget, color="grey", linestyle=":", linewidth=1)
-            below.set_ylim(0, budget * 1.3)
+            below.set_ylim(0, budget * (1.1 + 0.1 * len(found)))  # room for the crosses
             below.set_xlabel(x_label, fontsize=8)
             if k % columns == 0:
                 above.set_ylabel("final held-out success")

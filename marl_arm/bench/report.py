@@ -76,11 +76,12 @@ def _previous_invocations(meta_path: str, profile: str, budget: dict,
 
 
 def _commits(meta: dict) -> str:
-    """The commits the study's runs were trained at: that of each invocation in its history
-    (a study resumed across sessions is trained at several), or the one of a meta.json written
-    before the history was kept."""
-    commits = list(dict.fromkeys(invocation.get("git_commit") for invocation
-                                 in meta.get("invocations", ()))) or [meta.get("git_commit")]
+    """The commits of the invocations that wrote the study (a study resumed across sessions
+    has several; one that trained nothing names its commit too), or the one of a meta.json
+    written before the history was kept."""
+    commits = list(dict.fromkeys(invocation["git_commit"] for invocation
+                                 in meta.get("invocations", ()) if invocation.get("git_commit")))
+    commits = commits or [meta.get("git_commit")]
     if len(commits) == 1:
         return f"commit `{commits[0]}`"
     return (f"{len(meta['invocations'])} invocations at commits "

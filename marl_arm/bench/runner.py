@@ -147,27 +147,32 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
 
 
 def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> list[dict]:
-    """The jobs the study's files are written from: `jobs`, and under `--rows` every other row
-    of the study too, so that an invocation that fills in some rows redraws the whole table
-    with the runs the others have finished, in the study's order (seed by seed, then the
-    baselines). The other rows count the profile's seeds or `--seeds`, the more; a row that
-    cannot be planned now (its algorithm has no pick yet) is left out, and the reason said."""
+    """The jobs the study's files are written from: `jobs`, and under `--rows` the finished
+    runs of every row at the profile's seeds or `--seeds`, the more, so that an invocation that
+    fills in some rows redraws the whole table, in the study's order (seed by seed, then the
+    baselines). A run trained with another config than its row now declares (a pick changed
+    since) is left out, as a row that cannot be planned now (no pick yet) is, each said."""
     if options.rows is None:
         return jobs
     study = get_study(study_name)
     seeds = max(options.seeds or 0, study.budget(options.profile).seeds)
     every = {job["run_dir"]: job for job in jobs}
     for spec in study.rows(options.profile):
-        if spec.label in options.rows:
-            continue
         try:
             planned = plan_jobs(study_name, options.profile, seeds, options.out, (spec.label,))
         except ValueError as error:
             print(f"marl-arm bench: row {spec.label!r} is left out of the table: {error}",
                   file=sys.stderr)
             continue
-        for job in planned:
-            every.setdefault(job["run_dir"], job)
+        for job in filter(is_finished, planned):
+            if job["run_dir"] in every:
+                continue
+            if config_differences(job):
+                print(f"marl-arm bench: {job['run_dir']} is left out of the table: it was "
+                      f"trained with another config than row {job['label']!r} now has",
+                      file=sys.stderr)
+                continue
+            every[job["run_dir"]] = job
     order = {spec.label: index for index, spec in enumerate(study.rows(options.profile))}
     return sorted(every.values(), key=lambda job: (job["kind"] == "baseline", job["seed"],
                                                    order.get(job["label"], 0)))
