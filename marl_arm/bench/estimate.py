@@ -66,11 +66,12 @@ def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
         rate, runs = rates[key]
         return rate, f"measured over {runs} committed runs"
     algo, setting = key[0], key[1:]
+    references = sorted({measured[0] for measured in rates} - {algo})
     candidates = []
     for (other_algo, *other_setting), (own_rate, own_runs) in rates.items():
         if other_algo != algo:
             continue
-        for reference in sorted({measured[0] for measured in rates} - {algo}):
+        for reference in references:
             there = rates.get((reference, *setting))
             here = rates.get((reference, *other_setting))
             if there and here and here[0] > 0:

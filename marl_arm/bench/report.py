@@ -109,7 +109,7 @@ def regenerate(study_dir: str) -> dict:
     stale = stale_reason(meta, rows)
     if stale:
         header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"
-    elif len(meta.get("invocations", ())) > 1:
+    elif rows:
         header += ("**Current** (as of this table's last redraw): every run was trained with "
                    "the current training code of its algorithm (the `code_hash` it records), "
                    "whichever commit it was trained at.\n\n")
