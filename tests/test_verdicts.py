@@ -83,21 +83,24 @@ def test_an_unknown_score_is_refused():
         Finding("claim", "a", "b", score="reward")
 
 
-def test_the_readme_quotes_the_verdicts_of_the_current_action_space_table():
-    """Each verdict line under results/action-space/table.md stands in the README's verdict
-    table with the same word and probability of improvement (the README must not drift from
-    the table it quotes)."""
+CURRENT_STUDIES = ("action-space", "replay")
+
+
+@pytest.mark.parametrize("study", CURRENT_STUDIES)
+def test_the_readme_quotes_the_verdicts_of_each_current_table(study):
+    """The verdict lines under results/<study>/table.md stand, in order, as the README verdict
+    table's rows marked "(`<study>`, current)", with the same word and probability of
+    improvement (the README must not drift from the table it quotes)."""
     import os
     import re
 
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    table = open(os.path.join(repo, "results", "action-space", "table.md")).read()
+    table = open(os.path.join(repo, "results", study, "table.md")).read()
     readme = open(os.path.join(repo, "README.md")).read()
-    verdicts = re.findall(r"\((\w+) better than (\w+) on ([\w ]+)\): \*\*(holds|reversed|not "
-                          r"separable)[^*]*\*\*\. P\(better\) = ([\d.]+ \[[\d.]+, [\d.]+\])",
-                          table)
-    assert len(verdicts) == 4
-    rows = [line for line in readme.splitlines() if line.startswith("| ") and "current)" in line]
-    for better, worse, _, word, probability in verdicts:
-        assert any(f"{better}" in row and f"{worse}" in row and f"| {word} | {probability} |"
-                   in row for row in rows), (better, worse, word, probability)
+    verdicts = re.findall(r"\*\*(holds|reversed|not separable)[^*]*\*\*\. "
+                          r"P\(better\) = ([\d.]+ \[[\d.]+, [\d.]+\])", table)
+    assert verdicts, f"no verdict in results/{study}/table.md"
+    quoted = [tuple(cell.strip() for cell in line.strip("|").split("|")[-2:])
+              for line in readme.splitlines()
+              if line.startswith("| ") and f"(`{study}`, current)" in line]
+    assert quoted == verdicts

@@ -11,6 +11,7 @@ from marl_arm.bench.studies._shared import (
 from marl_arm.bench.study import RunSpec, Study
 from marl_arm.bench.tables import (
     CONVERGED_SUCCESS,
+    FRAMES_PER_S,
     FRAMES_TO,
     ROW,
     SEEDS,
@@ -46,9 +47,11 @@ STUDY = Study(
                                 "no replay", "minutes_to_80"),
                         Finding("Table 3, replay learns more", "replay, 1 process", "no replay"),
                         Finding("two collector processes", "replay, 2 collector processes",
+                                "replay, 1 process", "frames_per_s"),
+                        Finding("two sampling threads", "replay, 2 sampling threads",
                                 "replay, 1 process", "frames_per_s")),),
     columns=(ROW, ("replay", column("replay")), ("collector processes", column("collectors")),
-             ("sampling threads", column("sampling_threads")), SUCCESS, TRAIN_MIN,
+             ("sampling threads", column("sampling_threads")), SUCCESS, TRAIN_MIN, FRAMES_PER_S,
              (f"minutes to {CONVERGED_SUCCESS:.0%} (seeds)", converge("wall_s", 60, 1)),
              FRAMES_TO, SEEDS, ("paper converging (h)", paper("converging_h")),
              ("paper threads", paper("threads"))))
