@@ -111,8 +111,8 @@ def test_panels_against_draws_one_panel_per_learner_and_stars_the_marked_point(t
     groups, table = _groups_and_table(rows)
     drawn = []
     save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure)
-                        or save(figure, path))
+    monkeypatch.setattr(plots, "_save", lambda figure, path, *layout, **options:
+                        drawn.append(figure) or save(figure, path, *layout, **options))
     draw = panels_against("lr", "knob", "algo", "lr", log_x=True,
                           marked=lambda groups: {"dqn": (1e-3, "n=3"), "vdn": (3e-3, "n=1")})
     path = draw(groups, table, "Sweep", str(tmp_path / "sweep.png"))
@@ -139,8 +139,8 @@ def test_learning_curves_past_the_legible_count_get_one_panel_per_learner(tmp_pa
     groups, table = _groups_and_table(rows)
     drawn = []
     save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure)
-                        or save(figure, path))
+    monkeypatch.setattr(plots, "_save", lambda figure, path, *layout, **options:
+                        drawn.append(figure) or save(figure, path, *layout, **options))
     learning_curves(groups, table, "Sweep", str(tmp_path / "curves.png"))
     panels = [axis for axis in drawn[0].axes if axis.get_title()]
     assert [axis.get_title() for axis in panels] == ["dqn", "vdn"]
@@ -198,7 +198,7 @@ def test_the_headline_draws_the_papers_success_beside_the_convergence_line(tmp_p
 
     drawn = {}
 
-    def keep_lines(figure, path):
+    def keep_lines(figure, path, *layout, **options):
         drawn[os.path.basename(path)] = {
             (line.get_label(), float(np.ravel(line.get_ydata() if "curves" in path
                                               else line.get_xdata())[0]))

@@ -32,11 +32,18 @@ def _pyplot():
     return plt
 
 
-def _save(figure, path: str) -> str:
+def _save(figure, path: str, title: str | None = None, title_size: float | None = None,
+          rect: tuple | None = None) -> str:
+    """Title `figure` (a suptitle, if `title`), lay it out within `rect` (figure fractions, default
+    all of it), write it to `path` atomically and close it; returns `path`."""
+    if title is not None:
+        figure.suptitle(title, fontsize=title_size)
+    figure.tight_layout(rect=rect)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     temp = path + ".tmp.png"
     figure.savefig(temp, dpi=110)
     os.replace(temp, path)
+    _pyplot().close(figure)
     return path
 
 
@@ -92,11 +99,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
         axis.set_ylim(-0.02, 1.02)
         axis.grid(alpha=0.3)
     by_frames.legend(fontsize=7, loc="best")
-    figure.suptitle(f"{title}: mean over seeds, 95% bootstrap band")
-    figure.tight_layout()
-    result = _save(figure, path)
-    plt.close(figure)
-    return result
+    return _save(figure, path, f"{title}: mean over seeds, 95% bootstrap band")
 
 
 def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
@@ -133,11 +136,7 @@ def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
         axis.set_ylabel("held-out success rate")
     for axis in list(axes.flat)[len(by_algo):]:
         axis.axis("off")
-    figure.suptitle(f"{title}: mean over seeds, 95% bootstrap band", fontsize=11)
-    figure.tight_layout()
-    result = _save(figure, path)
-    plt.close(figure)
-    return result
+    return _save(figure, path, f"{title}: mean over seeds, 95% bootstrap band", title_size=11)
 
 
 def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
@@ -166,10 +165,7 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
                   ncol=len(targets))
     axis.grid(axis="x", alpha=0.3)
     axis.set_title(title, fontsize=10)
-    figure.tight_layout(rect=(0, 0.35 / height, 1, 1))
-    result = _save(figure, path)
-    plt.close(figure)
-    return result
+    return _save(figure, path, rect=(0, 0.35 / height, 1, 1))
 
 
 @dataclass(frozen=True)
@@ -272,11 +268,7 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
             axis.set_xticks(xs, [f"{x:g}" for x in xs])
             axis.set_xlabel(x_label)
             axis.grid(alpha=0.3)
-        figure.suptitle(title)
-        figure.tight_layout()
-        result = _save(figure, path)
-        plt.close(figure)
-        return result
+        return _save(figure, path, title)
     return draw
 
 
@@ -357,11 +349,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
         key.legend(handles=handles, loc="center", fontsize=8,
                    title="bands: 95% interval (IQM over seeds)\nbelow: median frames to 80%\n"
                          "over the seeds that did (did/run)", title_fontsize=8)
-        figure.suptitle(title)
-        figure.tight_layout()
-        result = _save(figure, path)
-        plt.close(figure)
-        return result
+        return _save(figure, path, title)
     return draw
 
 
@@ -409,11 +397,7 @@ def improvement_chart(groups: list[RowGroup], table: Table, title: str, path: st
     matrix.set_title("P(X > Y) on final success, 95% interval\n(bold: interval excludes 0.5)",
                      fontsize=9)
     figure.colorbar(image, ax=matrix, fraction=0.046, pad=0.04)
-    figure.suptitle(title)
-    figure.tight_layout()
-    result = _save(figure, path)
-    plt.close(figure)
-    return result
+    return _save(figure, path, title)
 
 
 def _draw_intervals(axis, learned: list[RowGroup], scripted: list[RowGroup], colours) -> None:
