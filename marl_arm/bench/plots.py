@@ -47,6 +47,10 @@ def _save(figure, path: str, title: str | None = None, title_size: float | None 
     return path
 
 
+def _seeds(count: int) -> str:
+    return f"{count} seed" if count == 1 else f"{count} seeds"
+
+
 def _aligned_curves(group: RowGroup) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """(frames, wall_s, success) of shape (points,), (seeds, points), (seeds, points): the
     evaluation points every seed reached."""
@@ -87,7 +91,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
         frames, wall, success = aligned
         mean, low, high = mean_band(success)
         minutes = wall.mean(axis=0) / 60
-        label = f"{group.label} ({success.shape[0]} seeds)"
+        label = f"{group.label} ({_seeds(success.shape[0])})"
         for axis, x in ((by_frames, frames), (by_time, minutes)):
             axis.plot(x, mean, marker="o", markersize=3, color=colours(k % 10), label=label)
             axis.fill_between(x, low, high, color=colours(k % 10), alpha=0.18, linewidth=0)
@@ -122,7 +126,7 @@ def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
             mean, low, high = mean_band(success)
             label = group.label.removeprefix(algo + " ").strip() or algo
             axis.plot(frames, mean, marker="o", markersize=3, color=colours(k % 10),
-                      label=f"{label} ({success.shape[0]} seeds)")
+                      label=f"{label} ({_seeds(success.shape[0])})")
             axis.fill_between(frames, low, high, color=colours(k % 10), alpha=0.15,
                               linewidth=0)
         _draw_targets(axis, targets)
