@@ -41,12 +41,16 @@ PIXEL_ROW = f"{TRAY}, shift 4, 3-step returns"
 PIXELS = row_training(PIXEL_ROW)
 PIXEL_LEARNER = PIXELS.pop("algo")
 _OBJECT_SETS = (("cube", "cube"), ("training objects", "train"))
-# frames per run: profile -> setting -> object set
-_FRAMES = {"smoke": {"state": {"cube": 200, "train": 200}, "pixels": {"cube": 200, "train": 200}},
-           "quick": {"state": {"cube": 40_000, "train": 60_000},
-                     "pixels": {"cube": 40_000, "train": 40_000}},
-           "paper": {"state": {"cube": 100_000, "train": 100_000},
-                     "pixels": {"cube": 100_000, "train": 100_000}}}
+# frames per run: profile -> setting -> object set -> one row per budget. The pixel learner on
+# the training objects was still rising at 40,000 frames (0.82 in training's last 20-episode
+# evaluations, 0.77 held out), so it has a second row at the 100,000 frames the pixel issue
+# allows; a row past the first budget says its frames in its label.
+_FRAMES = {"smoke": {"state": {"cube": (200,), "train": (200,)},
+                     "pixels": {"cube": (200,), "train": (200,)}},
+           "quick": {"state": {"cube": (40_000,), "train": (60_000,)},
+                     "pixels": {"cube": (40_000,), "train": (40_000, 100_000)}},
+           "paper": {"state": {"cube": (100_000,), "train": (100_000,)},
+                     "pixels": {"cube": (100_000,), "train": (100_000,)}}}
 
 
 def _rows(profile: str) -> list[RunSpec]:
@@ -56,14 +60,18 @@ def _rows(profile: str) -> list[RunSpec]:
             ("pixels", PIXEL_LEARNER, "image + proprioception", PIXELS)):
         # smoke: the cube rows only (the tests' time; every run is still evaluated on all sets)
         for trained_on, object_set in _OBJECT_SETS[:1] if profile == "smoke" else _OBJECT_SETS:
-            frames = _FRAMES[profile][setting][object_set]
-            rows.append(RunSpec(
-                f"{algo}, {observation}, {trained_on}",
-                {"algo": algo, "observation": observation, "trained_on": object_set,
-                 "frames": frames},  # the object set's name, as the baseline rows give it
-                dict(algo=algo, **fields, object_set=object_set, frames=frames,
-                     eval_every=frames if profile == "smoke" else frames // 4,
-                     buffer_size=frames)))
+            budgets = _FRAMES[profile][setting][object_set]
+            for frames in budgets:
+                label = f"{algo}, {observation}, {trained_on}"
+                if frames != budgets[0]:
+                    label += f", {frames // 1000}k frames"
+                rows.append(RunSpec(
+                    label,
+                    {"algo": algo, "observation": observation, "trained_on": object_set,
+                     "frames": frames},  # the object set's name, as the baseline rows give it
+                    dict(algo=algo, **fields, object_set=object_set, frames=frames,
+                         eval_every=frames if profile == "smoke" else frames // 4,
+                         buffer_size=frames)))
     return rows
 
 
