@@ -104,3 +104,32 @@ def test_the_readme_quotes_the_verdicts_of_each_current_table(study):
               for line in readme.splitlines()
               if line.startswith("| ") and f"(`{study}`, current)" in line]
     assert quoted == verdicts
+
+
+def test_the_readme_joints_table_quotes_the_committed_joints_table():
+    """The README's condensed joints table (success per m of dqn, vdn and the scripted
+    controller) equals results/joints/table.csv, cell for cell."""
+    import csv
+    import os
+
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(repo, "results", "joints", "table.csv"), newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    success = "success (IQM, 95% CI)"
+    expected = {}
+    for row in rows:
+        m = int(row["joints"])
+        learner = row["row"].split(" m=")[0]
+        cell = row[success] if learner != "scripted" else row[success].split(" [")[0]
+        expected.setdefault(m, {})[learner] = cell
+    readme = open(os.path.join(repo, "README.md")).read()
+    section = readme[readme.index("### Joints"):]
+    section = section[:section.index("\n### ")]
+    quoted = {}
+    for line in section.splitlines():
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        if line.startswith("| ") and cells[0].isdigit():
+            quoted[int(cells[0])] = dict(zip(("dqn", "vdn", "scripted"), cells[1:4]))
+    assert quoted and quoted == {m: {k: expected[m][k] for k in ("dqn", "vdn", "scripted")}
+                                 for m in quoted}
+    assert set(quoted) == set(expected)
