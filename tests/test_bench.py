@@ -148,6 +148,20 @@ def test_a_redeclared_study_starts_its_history_anew(smoke, tmp_path):
         assert again["git_commit"] != "0" * 40
 
 
+def test_a_study_whose_runs_were_all_retrained_starts_its_history_anew(smoke, tmp_path):
+    """The same declaration, but none of its runs left (they never landed): the invocation
+    that retrains them all is the study's whole history, its commit and machine."""
+    shutil.copytree(smoke / "replay", tmp_path / "replay")
+    shutil.rmtree(tmp_path / "replay" / "runs")
+    meta_path = tmp_path / "replay" / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    meta["invocations"][0]["git_commit"] = "0" * 40
+    meta_path.write_text(json.dumps(meta))
+    again = _bench("replay", tmp_path)
+    assert [i["command"] for i in again["invocations"]] == ["test replay"]
+    assert again["git_commit"] != "0" * 40
+
+
 def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
     shutil.copytree(smoke / "replay", tmp_path / "replay")
     meta_path = tmp_path / "replay" / "meta.json"

@@ -24,8 +24,8 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
 
     `origin` is `provenance()` taken when the invocation started: the code its runs used. An
     earlier invocation of the same declaration (profile, budget and rows: one that was
-    interrupted, say) stays in `invocations`, and the top-level provenance is that of the first
-    invocation that trained.
+    interrupted, say) stays in `invocations`, unless this one ran every job of the table, and
+    the top-level provenance is that of the first invocation that trained.
     """
     study = get_study(study_name)
     budget = study.budget(profile)
@@ -35,8 +35,11 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
     rows = {job["label"]: {k: v for k, v in job["train"].items() if k != "seed"}
             for job in trained}
     invocation = {"command": command, "execution": execution, **origin}
-    history = _previous_invocations(os.path.join(study_dir, META_NAME), profile,
-                                    budget_record, rows) + [invocation]
+    # an invocation that ran every job of the table (the earlier runs were lost, or never
+    # landed) leaves nothing of the earlier ones in it
+    ran_everything = execution.get("jobs_run_this_invocation") == len(jobs)
+    history = ([] if ran_everything else _previous_invocations(
+        os.path.join(study_dir, META_NAME), profile, budget_record, rows)) + [invocation]
     first = next((i for i in history if i["execution"].get("jobs_run_this_invocation", 1)),
                  invocation)
     meta = {"study": study_name, "title": study.title, "profile": profile, "command": command,
