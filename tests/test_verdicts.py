@@ -83,7 +83,7 @@ def test_an_unknown_score_is_refused():
         Finding("claim", "a", "b", score="reward")
 
 
-CURRENT_STUDIES = ("action-space", "replay")
+CURRENT_STUDIES = ("action-space", "replay", "joints")
 
 
 @pytest.mark.parametrize("study", CURRENT_STUDIES)
