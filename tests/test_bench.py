@@ -371,9 +371,14 @@ def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
 
 
 def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys):
+    """Neither its runs nor its meta.json recorded the code they were trained with (the
+    layout written before hashes were): the study is stale, and says at which commit."""
     study_dir = tmp_path / "replay"
     study_dir.mkdir()
-    shutil.copy(os.path.join(REPO, "results", "replay", "runs.jsonl"), study_dir)
+    with open(os.path.join(REPO, "results", "replay", "runs.jsonl")) as stream:
+        rows = [{k: v for k, v in json.loads(line).items() if k != "code_hash"}
+                for line in stream]
+    (study_dir / "runs.jsonl").write_text("".join(json.dumps(row) + "\n" for row in rows))
     with open(os.path.join(REPO, "results", "replay", "meta.json")) as stream:
         meta = {k: v for k, v in json.load(stream).items() if k != "code_hash"}
     (study_dir / "meta.json").write_text(json.dumps(meta))
