@@ -317,6 +317,43 @@ def test_a_study_is_stale_unless_trained_with_the_current_code():
                                                              "git_commit": "abc"})
 
 
+def test_a_study_trained_at_another_commits_training_code_or_a_dirty_one_is_stale(tmp_path):
+    """The commits of the invocations are checked against the checkout with git: one whose
+    training code differs makes the study stale; one whose other files differ does not, nor one
+    git does not know or one with uncommitted changes (the runs' hashes judge those)."""
+    from marl_arm.bench.freshness import stale_reason, training_code_changes
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True,
+                              text=True).stdout.strip()
+
+    git("init", "-q")
+    git("config", "user.email", "test@example.com")
+    git("config", "user.name", "test")
+    (tmp_path / "marl_arm" / "sim").mkdir(parents=True)
+    (tmp_path / "marl_arm" / "sim" / "grasp.py").write_text("SUBSTEPS = 16\n")
+    (tmp_path / "README.md").write_text("one\n")
+    git("add", "-A")
+    git("commit", "-qm", "first")
+    first = git("rev-parse", "HEAD")
+    (tmp_path / "README.md").write_text("two\n")
+    git("commit", "-qam", "docs only")
+    docs_only = git("rev-parse", "HEAD")
+    (tmp_path / "marl_arm" / "sim" / "grasp.py").write_text("SUBSTEPS = 8\n")
+    git("commit", "-qam", "the grasp")
+
+    def reason(*commits):
+        meta = {"code_hash": "any", "invocations": [{"git_commit": c} for c in commits]}
+        return stale_reason(meta, [], current="any", root=str(tmp_path))
+
+    assert training_code_changes(first, str(tmp_path)) == ["marl_arm/sim/grasp.py"]
+    assert training_code_changes("0" * 40, str(tmp_path)) is None
+    assert reason(git("rev-parse", "HEAD")) is None
+    assert reason("0" * 40) is None  # a commit this clone lacks cannot be judged
+    assert "differs from this checkout's in marl_arm/sim/grasp.py" in reason(docs_only)
+    assert reason(first + "-dirty") is None
+
+
 def test_each_run_says_whether_it_was_trained_with_the_current_code():
     from marl_arm.bench.freshness import stale_reason
 
@@ -388,10 +425,15 @@ def test_plot_says_a_study_trained_without_a_code_hash_is_stale(tmp_path, capsys
         (study_dir / "table.md").read_text()
 
 
-def test_a_table_resumed_across_commits_names_them_and_says_whether_it_is_current(tmp_path):
+def test_a_table_resumed_across_commits_names_them_and_says_whether_it_is_current(
+        tmp_path, monkeypatch):
     """The headline was trained by three invocations at three commits: its header names all
-    three, and says "Current" only while every run's hash is its algorithm's current one."""
+    three, and says "Current" only while every run's hash is its algorithm's current one (and,
+    here taken as given, the commits' training code is the checkout's)."""
+    import marl_arm.bench.freshness as freshness
     from marl_arm.bench.report import regenerate
+
+    monkeypatch.setattr(freshness, "training_code_changes", lambda commit, root=None: [])
 
     study_dir = tmp_path / "headline"
     study_dir.mkdir()

@@ -8,25 +8,34 @@ algorithms). Every finished run records the hash it was trained with (its `"fina
 algorithm is current, one with any other is stale, and the reason names the rows trained with
 other code (or with none recorded). A study none of whose runs recorded a hash falls back on
 `meta.json`'s `code_hash` (that of the first invocation that trained), which before this rule
-covered all of `marl_arm/` and so never matches now. `marl-arm bench` and `marl-arm plot` say
-when a study is stale.
+covered all of `marl_arm/` and so never matches now. A study is stale too when one of its
+invocations ran at a commit whose training code differs from this checkout's (any
+algorithm's: the commit is what a reader can check out and rerun). `marl-arm bench` and
+`marl-arm plot` say when a study is stale.
 """
 from __future__ import annotations
 
 import json
 import os
+import subprocess
 
 from marl_arm.bench.records import RUNS_NAME, read_runs
-from marl_arm.provenance import code_hash
+from marl_arm.provenance import TRAINING_CODE, code_hash
 
 _RESULT_KINDS = ("final", "baseline")
 
 
 def stale_reason(meta: dict, rows: list[dict] | None = None,
-                 current: str | None = None) -> str | None:
+                 current: str | None = None, root: str | None = None) -> str | None:
     """Why the results of `meta` (and its `runs.jsonl` `rows`) are stale, or None when every
     run was trained with the current code of its algorithm (`current`, if given, stands for
-    the current code of every algorithm and of the metadata)."""
+    the current code of every algorithm and of the metadata) at a commit whose training code
+    is that of the checkout at `root` (default: this one)."""
+    return _hash_reason(meta, rows, current) or _commit_reason(meta, root)
+
+
+def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> str | None:
+    """`stale_reason` by the code hashes the runs (or `meta`) recorded."""
     results = [row for row in rows or () if row["kind"] in _RESULT_KINDS]
     if any(row.get("code_hash") for row in results):
         hashes: dict = {}  # algo (None for baselines) -> its current code's hash
@@ -48,6 +57,34 @@ def stale_reason(meta: dict, rows: list[dict] | None = None,
     if results:  # a later invocation's meta hash says nothing of runs that recorded none
         return "its runs recorded no code hash; rerun it to make it current"
     return None
+
+
+def _commit_reason(meta: dict, root: str | None) -> str | None:
+    """`stale_reason` by the commits of the study's invocations, those its header names (a run
+    records its code's hash, not its commit). Passed over, where the hashes alone decide: a
+    commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the runs'
+    hashes record (its commit's files are not what trained them)."""
+    for invocation in meta.get("invocations", ()):
+        commit = invocation.get("git_commit")
+        if not commit or commit.endswith("-dirty"):
+            continue
+        changed = training_code_changes(commit, root)
+        if changed:
+            return (f"trained at commit {commit[:12]}, whose training code differs from this "
+                    f"checkout's in {', '.join(changed)}; rerun it to make it current")
+    return None
+
+
+def training_code_changes(commit: str, root: str | None = None) -> list[str] | None:
+    """The files of `TRAINING_CODE` that differ between `commit` and the working tree at `root`
+    (default: this checkout), or None where git cannot tell (no git, an unknown commit)."""
+    root = root or os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    try:
+        diff = subprocess.run(["git", "diff", "--name-only", commit, "--", *TRAINING_CODE],
+                              cwd=root, capture_output=True, text=True)
+    except OSError:
+        return None
+    return diff.stdout.split() if diff.returncode == 0 else None
 
 
 def _current_hash(row: dict, hashes: dict) -> str:
