@@ -11,6 +11,9 @@ import subprocess
 PACKAGES = ("marl-arm", "pybullet", "numpy", "gymnasium", "pettingzoo", "torch", "torchrl",
             "tensordict", "supersuit")
 
+# The checkout (or installed tree) this package lies in: where git and the code hash look.
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
 
 def machine_info() -> dict:
     """CPU model, its widest vector instructions torch uses (`cpu_capability`: "AVX2",
@@ -83,7 +86,7 @@ def git_commit(root: str | None = None) -> str | None:
     """The commit of the working tree at `root` (default: this checkout), with `-dirty` when
     files it tracks outside `results/` have uncommitted changes (a study in flight rewrites its
     own tables there: that is not a change of the code that trains it)."""
-    root = root or os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = root or REPO_ROOT
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                                 text=True, check=True).stdout.strip()
@@ -115,7 +118,7 @@ def code_hash(algo: str | None = None) -> str:
 
     Read from the files themselves, so it needs no git and tells uncommitted code apart too.
     """
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = REPO_ROOT
     digest = hashlib.sha256()
     for path in sorted(set(_training_files(root)) | set(_algorithm_files(root, algo))):
         digest.update(os.path.relpath(path, root).encode() + b"\0")

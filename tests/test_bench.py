@@ -390,7 +390,7 @@ def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
     for path in (package / "bench" / "code.py", package / "cli.py",
                  package / "trainers" / "code.py", *(algorithms / f"{m}.py" for m in modules)):
         path.write_text("x = 1\n")
-    monkeypatch.setattr(provenance, "__file__", str(package / "provenance.py"))
+    monkeypatch.setattr(provenance, "REPO_ROOT", str(tmp_path / "repo"))
     first = {algo: provenance.code_hash(algo) for algo in (None, "dqn", "qmix")}
 
     def after(path, algos_changed):

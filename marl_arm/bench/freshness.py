@@ -20,7 +20,7 @@ import os
 import subprocess
 
 from marl_arm.bench.records import RUNS_NAME, read_runs
-from marl_arm.provenance import TRAINING_CODE, code_hash
+from marl_arm.provenance import REPO_ROOT, TRAINING_CODE, code_hash
 
 _RESULT_KINDS = ("final", "baseline")
 
@@ -78,7 +78,7 @@ def _commit_reason(meta: dict, root: str | None) -> str | None:
 def training_code_changes(commit: str, root: str | None = None) -> list[str] | None:
     """The files of `TRAINING_CODE` that differ between `commit` and the working tree at `root`
     (default: this checkout), or None where git cannot tell (no git, an unknown commit)."""
-    root = root or os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = root or REPO_ROOT
     try:
         diff = subprocess.run(["git", "diff", "--name-only", commit, "--", *TRAINING_CODE],
                               cwd=root, capture_output=True, text=True)

@@ -115,7 +115,7 @@ def regenerate(study_dir: str) -> dict:
     elif rows:
         header += ("**Current** (as of this table's last redraw): every run was trained with "
                    "the current training code of its algorithm (the `code_hash` it records), "
-                   "whichever commit it was trained at.\n\n")
+                   "and every commit named above has this checkout's training code.\n\n")
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))
