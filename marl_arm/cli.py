@@ -79,6 +79,7 @@ def _eval(args: argparse.Namespace) -> None:
 
 def _bench(args: argparse.Namespace) -> None:
     from marl_arm.bench import BenchOptions, run_study
+    from marl_arm.bench.runner import RunsDiverged
 
     options = BenchOptions(study=args.study, profile=args.profile, seeds=args.seeds,
                            workers=args.workers, ray_address=args.ray_address, out=args.out,
@@ -92,10 +93,16 @@ def _bench(args: argparse.Namespace) -> None:
             jobs = plan_jobs(study, options.profile, options.seeds, options.out, options.rows)
             print(plan_summary(study, jobs, options.profile, options.out))
         return
-    for study in options.studies():
-        run_study(study, options, command)
+    diverged = []
+    for study in options.studies():  # a study with diverged runs does not stop the next
+        try:
+            run_study(study, options, command)
+        except RunsDiverged as error:
+            diverged.append(str(error))
         print(f"{study}: {os.path.join(args.out, study, 'table.md')}"
               + _staleness(os.path.join(args.out, study)))
+    if diverged:
+        raise RunsDiverged("; ".join(diverged))
 
 
 def _plot(args: argparse.Namespace) -> None:

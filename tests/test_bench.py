@@ -483,6 +483,47 @@ def test_an_invocation_of_some_rows_redraws_the_whole_table(smoke, tmp_path):
     assert len(meta["invocations"]) == 2  # the same declaration: its history goes on
 
 
+def test_a_diverged_run_is_left_out_of_a_table_that_names_it(smoke, tmp_path, capsys):
+    """One run of a study diverges (resumed from a checkpoint whose weights are NaN, as a
+    diverged update leaves them): the other runs' results stand, the table is written without
+    it and names it with its error, and the command fails with one line that says so."""
+    from marl_arm.atomic import write_json_atomic
+    from marl_arm.trainers import TrainConfig, Trainer
+    from marl_arm.trainers.checkpoint import load_checkpoint, save_checkpoint
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    jobs = plan_jobs(study, "smoke", None, str(tmp_path))
+    job = next(j for j in jobs if j["kind"] == "train")
+    shutil.rmtree(job["run_dir"])
+    config = TrainConfig.from_options(**job["train"], out=job["run_dir"])
+    Trainer(config.replace(frames=config.frames // 2)).run()  # a checkpoint halfway
+    payload = load_checkpoint(config.out)
+    for state in payload["modules"].values():
+        for tensor in state.values():
+            if tensor.is_floating_point():
+                tensor.fill_(float("nan"))
+    save_checkpoint(config.out, payload)
+    write_json_atomic(os.path.join(config.out, "config.json"), config.to_dict())
+    others = {j["run_dir"]: os.stat(os.path.join(j["run_dir"], "result.json")).st_mtime_ns
+              for j in jobs if j is not job}
+
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_info:
+        cli_main(["bench", study, "--profile", "smoke", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith(f"marl-arm bench: error: {study}: 1 run(s) stopped on a "
+                            f"non-finite loss ({job['label']!r} seed 0; ")
+    assert f"the loss became nan at frame {config.frames}" in error
+    assert not os.path.exists(os.path.join(job["run_dir"], "result.json"))
+    assert {d: os.stat(os.path.join(d, "result.json")).st_mtime_ns for d in others} == others
+    assert job["label"] not in {row["label"] for row in read_runs(tmp_path / study)}
+    table = (tmp_path / study / "table.md").read_text()
+    assert (f"**Not in this table**: {job['label']} seed 0 (the loss became nan at frame "
+            f"{config.frames}") in table
+
+
 def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
     from marl_arm.bench.studies.headline import EVALUATIONS
 

@@ -46,11 +46,31 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
             "seeds": sorted({job["seed"] for job in trained}),
             "evaluation_seeds": "1000000 onwards (training seeds are below 1000000)",
             "budget": budget_record, "rows": rows,
-            "jobs": len(jobs), "execution": execution, "invocations": history,
+            "jobs": len(jobs), "unfinished_runs": _unfinished_runs(jobs),
+            "execution": execution, "invocations": history,
             **{k: first.get(k) for k in origin}}  # an older meta may lack a field (code_hash)
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
     regenerate(study_dir)
     return meta
+
+
+def _unfinished_runs(jobs: list[dict]) -> list[dict]:
+    """The training runs of `jobs` without a result, each with why: the error its
+    `metrics.jsonl` ended on (a diverged loss), or that it has not finished."""
+    from marl_arm.bench.jobs import is_finished
+    from marl_arm.trainers.metrics import read_metrics
+
+    unfinished = []
+    for job in jobs:
+        if job["kind"] != "train" or is_finished(job):
+            continue
+        try:
+            last = read_metrics(job["run_dir"])[-1]
+        except (OSError, IndexError, ValueError):  # never started, or an unreadable log
+            last = {}
+        unfinished.append({"label": job["label"], "seed": job["seed"],
+                           "reason": last.get("error", "not finished")})
+    return unfinished
 
 
 def _previous_invocations(meta_path: str, profile: str, budget: dict,
@@ -116,6 +136,12 @@ def regenerate(study_dir: str) -> dict:
         header += ("**Current** (as of this table's last redraw): every run was trained with "
                    "the current training code of its algorithm (the `code_hash` it records), "
                    "and every commit named above has this checkout's training code.\n\n")
+    unfinished = meta.get("unfinished_runs")
+    if unfinished:
+        header += ("**Not in this table**: " + "; ".join(
+            f"{run['label']} seed {run['seed']} ({run['reason']})" for run in unfinished)
+            + ". The rows aggregate the runs that finished; the same command retries these "
+              "from their last checkpoint.\n\n")
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))

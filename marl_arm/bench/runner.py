@@ -10,7 +10,9 @@
 
 Jobs run in this process (`workers=1`), in `workers` local processes, or as Ray tasks when a
 Ray address is given. A study started again skips finished jobs and resumes the one that was
-in flight from its checkpoint; every file is written atomically.
+in flight from its checkpoint; every file is written atomically. A run that stops on a
+non-finite loss does not stop the others: the table is written without it, says so, and the
+invocation then fails with `RunsDiverged`.
 """
 from __future__ import annotations
 
@@ -34,6 +36,10 @@ from marl_arm.trainers.config import shared_options_for
 
 EVAL_SEED = 1_000_000
 BASELINES = ("random", "preset", "scripted")
+
+
+class RunsDiverged(FloatingPointError):
+    """Runs of a study stopped on a non-finite loss; its table was written without them."""
 
 
 @dataclass(frozen=True)
@@ -128,22 +134,34 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     waited_for: list[dict] = []
-    for _ in _execute(pending, options, waited_for):
+    diverged: list[tuple[dict, FloatingPointError]] = []
+    for job, failure in _execute(pending, options, waited_for):
         bar.update(1)
-        write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
+        if failure is None:
+            write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
+        else:
+            diverged.append((job, failure))
+            tqdm.write(f"marl-arm bench: {failure}; the study goes on without this run",
+                       file=sys.stderr)
     bar.close()
     derived = sum(1 for job in pending if job not in waited_for and _was_derived(job))
     # two invocations sharing the study write its files one after the other (meta.json keeps
     # the history of invocations, read and rewritten)
     report_claim = claim(os.path.join(study_dir, "runs"), wait=True, name="report.lock")
     try:
-        return _write_study_files(study_name, options, _table_jobs(study_name, options, jobs),
+        meta = _write_study_files(study_name, options, _table_jobs(study_name, options, jobs),
                                   study_dir, command, origin, {
             "jobs_run_this_invocation": len(pending) - len(waited_for) - derived,
             "jobs_taken_from_other_studies": derived,
             "seconds_this_invocation": round(time.perf_counter() - started, 1)})
     finally:
         report_claim.release()
+    if diverged:
+        runs = ", ".join(f"{job['label']!r} seed {job['seed']}" for job, _ in diverged)
+        raise RunsDiverged(f"{study_name}: {len(diverged)} run(s) stopped on a non-finite loss "
+                           f"({runs}; {diverged[0][1]}) and are left out of its table; the "
+                           f"same command retries them from their last checkpoint")
+    return meta
 
 
 def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> list[dict]:
@@ -209,39 +227,41 @@ def _write_study_files(study_name: str, options: BenchOptions, jobs: list[dict],
 
 
 def _execute(jobs: list[dict], options: BenchOptions, waited_for: list[dict]):
-    """Run `jobs`; yields each job as it finishes. A job another invocation holds is left to it
-    and waited for after the rest (and appended to `waited_for`), so that two invocations on
-    one folder share the work and each job is trained once."""
-    for job, busy in _execute_pass(jobs, options, wait=False):
-        if busy is None:
-            yield job
-        else:
-            print(f"marl-arm bench: {busy}; waiting for it", file=sys.stderr)
+    """Run `jobs`; yields (job, None) as each job finishes, or (job, the `FloatingPointError`)
+    for one whose loss became non-finite. A job another invocation holds is left to it and
+    waited for after the rest (and appended to `waited_for`), so that two invocations on one
+    folder share the work and each job is trained once."""
+    for job, outcome in _execute_pass(jobs, options, wait=False):
+        if isinstance(outcome, DirectoryBusy):
+            tqdm.write(f"marl-arm bench: {outcome}; waiting for it", file=sys.stderr)
             waited_for.append(job)
-    for job, _ in _execute_pass(list(waited_for), options, wait=True):
-        yield job
+        else:
+            yield job, outcome
+    yield from _execute_pass(list(waited_for), options, wait=True)
 
 
 def _execute_pass(jobs: list[dict], options: BenchOptions, wait: bool):
-    """Yields (job, None) as each job finishes, or (job, DirectoryBusy) for a job that another
-    process holds when `wait` is false."""
+    """Yields (job, None) as each job finishes, (job, FloatingPointError) for one that
+    diverged, or (job, DirectoryBusy) for a job that another process holds when `wait` is
+    false."""
     if not jobs:
         return
     if options.ray_address:
         yield from _execute_ray(jobs, options, wait)
     elif options.workers == 1:
         for job in jobs:
-            yield job, _busy_or_none(functools.partial(run_job, job, wait=wait))
+            yield job, _outcome(functools.partial(run_job, job, wait=wait))
     else:
         yield from _execute_processes(jobs, options.workers, wait)
 
 
-def _busy_or_none(get_result) -> DirectoryBusy | None:
-    """Call `get_result`; the `DirectoryBusy` it raised, if it did."""
+def _outcome(get_result) -> DirectoryBusy | FloatingPointError | None:
+    """Call `get_result`; the `DirectoryBusy` it raised, or the `FloatingPointError` of a
+    diverged run (`trainers.trainer.TrainingDiverged`), if it did."""
     try:
         get_result()
-    except DirectoryBusy as busy:
-        return getattr(busy, "cause", busy)  # a Ray task's error carries the original
+    except (DirectoryBusy, FloatingPointError) as error:
+        return getattr(error, "cause", error)  # a Ray task's error carries the original
     return None
 
 
@@ -256,8 +276,8 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
         while futures:
             done, _ = wait(futures, return_when=FIRST_COMPLETED)
             for future in done:
-                busy = _busy_or_none(future.result)
-                yield futures.pop(future), busy
+                outcome = _outcome(future.result)
+                yield futures.pop(future), outcome
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -292,8 +312,8 @@ def _execute_ray(jobs: list[dict], options: BenchOptions, wait_for_holder: bool)
     try:
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
-            busy = _busy_or_none(functools.partial(ray.get, done[0]))
-            yield pending.pop(done[0]), busy
+            outcome = _outcome(functools.partial(ray.get, done[0]))
+            yield pending.pop(done[0]), outcome
     finally:
         if started_here:
             ray.shutdown()
