@@ -3,9 +3,11 @@
     pip install -e .[sb3]        # stable-baselines3, an optional benchmark dependency
     flock /tmp/marl-timing.lock nice -n 0 python benchmarks/sb3_side_by_side.py   # results/speed/
 
-Each run (algo x library x seed) trains in a fresh process of its own, one env in that process
-(ours: TorchRL's `Collector` over one env; SB3: a `DummyVecEnv` of one env), torch at one
-thread (`torch.set_num_threads(1)`) on both sides, on the same task and budget:
+Each run (algo x library x seed) trains in a fresh process of its own, each library at its
+default way of collecting (ours: TorchRL's `Collector` over our default batch of 4 envs stepped
+together, `num_envs=4`, the policy acting for the four at once; SB3: a `DummyVecEnv` of one
+env), torch at one thread (`torch.set_num_threads(1)`) on both sides, on the same task and
+budget:
 
 - **Task**: our training defaults, `marl_arm.trainers.config.TRAINING_ENV`: state observation,
   3 joints, the cube, shaped reward at scale 5, 50-step episodes. SB3 builds it from the env id,
@@ -392,7 +394,8 @@ def markdown(record: dict) -> str:
              f"{' '.join(f'{x:.2f}' for x in load)} when it started. {record['note']}".rstrip(),
              "",
              f"Task: our training defaults (state, 3 joints, cube, shaped reward scale 5, "
-             f"50-step episodes), {record['frames']:,} frames per run, one env in one process. "
+             f"50-step episodes), {record['frames']:,} frames per run in one process (ours 4 envs "
+             f"stepped together, SB3 one). "
              f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`. "
              f"Held-out success on {record['episodes']} episodes seeded from 1,000,000 (the "
              f"same episodes for every row), deterministic actions, with its Wilson 95% "

@@ -63,3 +63,16 @@ def write_picks(out, picks: dict, profile: str = "quick") -> None:
               for algo, chosen in picks.items()}
     (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
     (out / "sweep" / "meta.json").write_text(json.dumps({"profile": profile}))
+
+
+def poison_checkpoint(run_dir: str) -> None:
+    """Fill every floating-point weight of `run_dir`'s checkpoint with NaN, as a diverged
+    update leaves them: the run's next update gives a NaN loss."""
+    from marl_arm.trainers.checkpoint import load_checkpoint, save_checkpoint
+
+    payload = load_checkpoint(run_dir)
+    for state in payload["modules"].values():
+        for tensor in state.values():
+            if tensor.is_floating_point():
+                tensor.fill_(float("nan"))
+    save_checkpoint(run_dir, payload)

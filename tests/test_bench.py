@@ -11,7 +11,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import kill_cli_when, write_picks
+from conftest import kill_cli_when, poison_checkpoint, write_picks
 from marl_arm.bench import STUDIES, BenchOptions, plan_jobs, run_study
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.stats import (
@@ -489,7 +489,6 @@ def test_a_diverged_run_is_left_out_of_a_table_that_names_it(smoke, tmp_path, ca
     it and names it with its error, and the command fails with one line that says so."""
     from marl_arm.atomic import write_json_atomic
     from marl_arm.trainers import TrainConfig, Trainer
-    from marl_arm.trainers.checkpoint import load_checkpoint, save_checkpoint
 
     study = "replay"
     shutil.copytree(smoke / study, tmp_path / study)
@@ -498,12 +497,7 @@ def test_a_diverged_run_is_left_out_of_a_table_that_names_it(smoke, tmp_path, ca
     shutil.rmtree(job["run_dir"])
     config = TrainConfig.from_options(**job["train"], out=job["run_dir"])
     Trainer(config.replace(frames=config.frames // 2)).run()  # a checkpoint halfway
-    payload = load_checkpoint(config.out)
-    for state in payload["modules"].values():
-        for tensor in state.values():
-            if tensor.is_floating_point():
-                tensor.fill_(float("nan"))
-    save_checkpoint(config.out, payload)
+    poison_checkpoint(config.out)
     write_json_atomic(os.path.join(config.out, "config.json"), config.to_dict())
     others = {j["run_dir"]: os.stat(os.path.join(j["run_dir"], "result.json")).st_mtime_ns
               for j in jobs if j is not job}

@@ -15,6 +15,7 @@ import time
 import pytest
 import torch
 
+from conftest import poison_checkpoint
 from marl_arm.bench import BenchOptions, plan_jobs, run_study
 from marl_arm.cli import main as cli_main
 from marl_arm.locks import LOCK_NAME, DirectoryBusy, claim
@@ -252,12 +253,7 @@ def test_a_nan_loss_stops_the_run(straight, tmp_path, capsys):
     the run stops with an error row in metrics.jsonl and a non-zero exit."""
     part = straight.replace(frames=100, out=str(tmp_path / "part"))
     Trainer(part).run()
-    payload = load_checkpoint(part.out)
-    for state in payload["modules"].values():
-        for tensor in state.values():
-            if tensor.is_floating_point():
-                tensor.fill_(float("nan"))
-    save_checkpoint(part.out, payload)
+    poison_checkpoint(part.out)
     line = one_line_error(capsys, ["train", *cli_argv(straight.replace(out=part.out)),
                                    "--resume"])
     assert "the loss became nan at frame 200" in line
