@@ -428,28 +428,42 @@ def markdown(record: dict) -> str:
     lines += ["", "Summary: the mean over seeds of wall clock and frames/s; success as the "
               "IQM over seeds (at 3 seeds, the mean) with rliable's stratified-bootstrap 95% "
               "interval over seeds (`marl_arm.bench.stats.iqm_interval`).", ""]
-    lines += verdicts(record["summary"])
+    lines += verdicts(record)
     lines += ["", "## How the learners differ at these settings", "",
               "Read from both sources (ours and TorchRL 0.14.1's objectives; SB3's installed "
               "package), not assumed.", "", record["differences"]]
     return "\n".join(lines).rstrip() + "\n"
 
 
-def verdicts(summary: list[dict]) -> list[str]:
-    """Issue 11's goal per algo: ours in at most half SB3's wall clock, success at least as
-    high."""
+def verdicts(record: dict) -> list[str]:
+    """Issue 11's goal per algo: ours in at most half SB3's wall clock (mean over seeds), with
+    success at least as high, judged as the studies judge a finding: P(ours > SB3) over the
+    seeds' held-out success with its bootstrap 95% interval (`bench.verdicts`)."""
+    from marl_arm.bench.stats import probability_of_improvement
+    from marl_arm.bench.verdicts import MIN_SEEDS, verdict_word
+
     lines = []
     for algo in ALGOS:
-        entries = {e["library"]: e for e in summary if e["algo"] == algo}
+        entries = {e["library"]: e for e in record["summary"] if e["algo"] == algo}
         if set(entries) != set(LIBRARIES):
             continue
         ours, sb3 = entries["ours"], entries["sb3"]
         ratio = ours["wall_ratio_ours_over_sb3"]
         fast = "met" if ratio <= 0.5 else "not met"
-        good = "met" if ours["success_iqm"] >= sb3["success_iqm"] else "not met"
-        lines.append(f"- `{algo}`: ours / SB3 wall clock {ratio:.2f} (goal at most 0.5: "
-                     f"{fast}); success IQM ours {ours['success_iqm']:.2f} vs SB3 "
-                     f"{sb3['success_iqm']:.2f} (goal at least as high: {good}).")
+        line = (f"- `{algo}`: ours / SB3 wall clock {ratio:.2f} (goal at most 0.5: {fast}); "
+                f"success IQM ours {ours['success_iqm']:.2f} vs SB3 {sb3['success_iqm']:.2f}")
+        x, y = ([row["final"]["success_rate"] for row in record["rows"]
+                 if row["algo"] == algo and row["library"] == library]
+                for library in LIBRARIES)
+        if min(len(x), len(y)) < MIN_SEEDS:
+            lines.append(f"{line} (no verdict below {MIN_SEEDS} seeds a side).")
+            continue
+        p, low, high = probability_of_improvement(x, y)
+        verdict = verdict_word(low, high)
+        goal = {"holds": "met, ours better", "not separable": "not shown otherwise: not "
+                "separable", "reversed": "not met, SB3 better"}[verdict]
+        lines.append(f"{line}, P(ours > SB3) = {p:.2f} [{low:.2f}, {high:.2f}] at {len(x)} vs "
+                     f"{len(y)} seeds (goal at least as high: {goal}).")
     return lines
 
 

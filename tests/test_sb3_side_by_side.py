@@ -47,3 +47,20 @@ def test_sb3_policy_maps_actions_as_the_env_id_does():
     finally:
         gym_env.close()
         venv.close()
+
+
+@pytest.mark.parametrize("ours,sb3,goal", [
+    ([0.9, 0.85, 0.95, 0.9, 0.88], [0.5, 0.6, 0.55, 0.4, 0.5], "met, ours better"),
+    ([0.7, 0.8, 0.6, 0.75, 0.65], [0.72, 0.78, 0.62, 0.7, 0.68], "not shown otherwise: not "
+                                                                  "separable"),
+    ([0.5, 0.6, 0.55, 0.4, 0.5], [0.9, 0.85, 0.95, 0.9, 0.88], "not met, SB3 better"),
+])
+def test_the_success_goal_is_judged_from_the_seeds_as_a_finding_is(ours, sb3, goal):
+    rows = [{"algo": "dqn", "library": library, "final": {"success_rate": rate}}
+            for library, rates in (("ours", ours), ("sb3", sb3)) for rate in rates]
+    summary = [{"algo": "dqn", "library": library, "wall_ratio_ours_over_sb3": 0.9,
+                "success_iqm": float(np.mean(rates))}
+               for library, rates in (("ours", ours), ("sb3", sb3))]
+    (line,) = side.verdicts({"rows": rows, "summary": summary})
+    assert line.startswith("- `dqn`: ours / SB3 wall clock 0.90 (goal at most 0.5: not met)")
+    assert line.endswith(f"at 5 vs 5 seeds (goal at least as high: {goal}).")

@@ -97,7 +97,7 @@ def judge(finding: Finding, groups: list) -> str:
     last = (finite.max() + 1.0) if finite.size else 1.0
     ranked_x, ranked_y = (np.where(np.isinf(v), last, v) for v in (x, y))
     p, p_low, p_high = probability_of_improvement(sign * ranked_x, sign * ranked_y)
-    verdict = "holds" if p_low > 0.5 else "reversed" if p_high < 0.5 else "not separable"
+    verdict = verdict_word(p_low, p_high)
     line = (f"{head}: **{verdict} at {x.size} vs {y.size} seeds**. P(better) = {p:.2f} "
             f"[{p_low:.2f}, {p_high:.2f}]")
     if np.isfinite(x).all() and np.isfinite(y).all():
@@ -106,6 +106,12 @@ def judge(finding: Finding, groups: list) -> str:
         line += (f"; IQM difference X - Y {diff:+.2f} [{d_low:+.2f}, {d_high:+.2f}]"
                  f"{direction}")
     return line + "."
+
+
+def verdict_word(p_low: float, p_high: float) -> str:
+    """The verdict of the 95% interval [p_low, p_high] of P(X > Y): "holds" above 0.5,
+    "reversed" below it, "not separable" when it contains 0.5."""
+    return "holds" if p_low > 0.5 else "reversed" if p_high < 0.5 else "not separable"
 
 
 def verdict_note(*findings: Finding):
