@@ -13,8 +13,9 @@ budget:
   3 joints, the cube, shaped reward at scale 5, 50-step episodes. SB3 builds it from the env id,
   `make_vec_env("marl_arm/ArmGraspSingle-v0"` (DQN, `Discrete(27)`) or
   `"marl_arm/ArmGraspVector-v0"` (PPO, `MultiDiscrete([3, 3, 3])`)`, env_kwargs=TRAINING_ENV)`,
-  as a user would; ours builds the id's entry point, `ArmGraspSingleAgentEnv`, itself
-  (`marl_arm.trainers.faces.make_env`, TorchRL's `GymWrapper`).
+  as a user would; ours steps the id's entry point, `ArmGraspSingleAgentEnv`, through its
+  trainer's batched env (`marl_arm.trainers.batched_env.ArmGraspBatchEnv`, 4 of them, with the
+  keys and specs of TorchRL's `GymWrapper`).
 - **Budget**: `--frames` (15,000) environment steps.
 - **Seeds**: `--seeds` (0 1 2): SB3's `seed` (torch, NumPy, `random`, the action space and the
   first training episode, seeded `seed`); ours `TrainConfig.seed` (torch, NumPy, `random`;
@@ -426,8 +427,9 @@ def markdown(record: dict) -> str:
                      f"{entry['success_iqm_high']:.2f}] | "
                      f"{_fmt(entry['mean_success_steps'], 1)} |")
     lines += ["", "Summary: the mean over seeds of wall clock and frames/s; success as the "
-              "IQM over seeds (at 3 seeds, the mean) with rliable's stratified-bootstrap 95% "
-              "interval over seeds (`marl_arm.bench.stats.iqm_interval`).", ""]
+              "IQM over seeds (the mean of the middle half; at 3 seeds, the mean) with "
+              "rliable's stratified-bootstrap 95% interval over seeds "
+              "(`marl_arm.bench.stats.iqm_interval`).", ""]
     lines += verdicts(record)
     lines += ["", "## How the learners differ at these settings", "",
               "Read from both sources (ours and TorchRL 0.14.1's objectives; SB3's installed "
