@@ -381,6 +381,32 @@ def test_a_killed_bench_takes_its_worker_processes_with_it(tmp_path):
     assert not alive
 
 
+def test_a_killed_worker_process_ends_the_bench_with_one_line(tmp_path):
+    """A `--workers` process killed under the bench (as the out-of-memory killer does) ends
+    it with one line and status 2, not a traceback; the runs it finished stay."""
+    bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
+                              "--profile", "smoke", "--workers", "2", "--out", str(tmp_path)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline, workers = time.monotonic() + 300, []
+    try:  # one worker killed once both train (their jobs' configs written)
+        while len(workers) < 2 or len(list(tmp_path.glob("*/runs/*/*/config.json"))) < 2:
+            assert bench.poll() is None and time.monotonic() < deadline
+            time.sleep(0.1)
+            workers = [child for child in _children(bench.pid)
+                       if "spawn_main" in " ".join(_cmdline(child))]
+        finished = {path: path.read_bytes() for path in tmp_path.glob("*/runs/*/*/result.json")}
+        workers[0].kill()
+        _, err = bench.communicate(timeout=120)
+    finally:
+        bench.kill()
+    assert bench.returncode == 2
+    (line,) = [line for line in err.splitlines() if line.startswith("marl-arm bench: error")]
+    assert line.startswith("marl-arm bench: error: a worker process ended abruptly") and \
+        "run the same command again" in line
+    assert "Traceback" not in err
+    assert all(path.read_bytes() == data for path, data in finished.items())
+
+
 def _children(pid: int) -> list:
     import psutil
 

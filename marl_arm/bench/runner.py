@@ -21,6 +21,7 @@ import os
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 from tqdm import tqdm
@@ -40,6 +41,10 @@ BASELINES = ("random", "preset", "scripted")
 
 class RunsDiverged(FloatingPointError):
     """Runs of a study stopped on a non-finite loss; its table was written without them."""
+
+
+class WorkerDied(ChildProcessError):
+    """A `--workers` process ended abruptly (killed, or out of memory) while it ran a job."""
 
 
 @dataclass(frozen=True)
@@ -135,15 +140,17 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     waited_for: list[dict] = []
     diverged: list[tuple[dict, FloatingPointError]] = []
-    for job, failure in _execute(pending, options, waited_for):
-        bar.update(1)
-        if failure is None:
-            write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
-        else:
-            diverged.append((job, failure))
-            tqdm.write(f"marl-arm bench: {failure}; the study goes on without this run",
-                       file=sys.stderr)
-    bar.close()
+    try:
+        for job, failure in _execute(pending, options, waited_for):
+            bar.update(1)
+            if failure is None:
+                write_runs(study_dir, jobs, PARTIAL_RUNS_NAME)
+            else:
+                diverged.append((job, failure))
+                tqdm.write(f"marl-arm bench: {failure}; the study goes on without this run",
+                           file=sys.stderr)
+    finally:
+        bar.close()  # an error is then printed below the bars, on a line of its own
     derived = sum(1 for job in pending if job not in waited_for and _was_derived(job))
     # two invocations sharing the study write its files one after the other (meta.json keeps
     # the history of invocations, read and rewritten)
@@ -276,7 +283,12 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
         while futures:
             done, _ = wait(futures, return_when=FIRST_COMPLETED)
             for future in done:
-                outcome = _outcome(future.result)
+                try:
+                    outcome = _outcome(future.result)
+                except BrokenProcessPool as error:  # every job of the pool fails with it
+                    raise WorkerDied("a worker process ended abruptly (killed, or out of "
+                                     "memory); every finished run is kept: run the same "
+                                     "command again to resume the others") from error
                 yield futures.pop(future), outcome
 
 
