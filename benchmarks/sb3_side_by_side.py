@@ -191,8 +191,18 @@ class StepCounter:
 
 
 # -- Stable-Baselines3 --------------------------------------------------------------------------
-def build_sb3(algo: str, seed: int):
-    """(model, VecNormalize env) of SB3's `algo` at the settings of the module docstring."""
+# `--sb3-as-ours`: SB3's PPO with one of its settings changed to ours, to find which difference
+# makes its success (`DIFFERENCES`); each is a keyword of SB3's `PPO` or of its policy.
+SB3_AS_OURS = {
+    "init": ("policy_kwargs", {"ortho_init": False}),  # PyTorch's default initialisation
+    "adam-eps": ("policy_kwargs", {"optimizer_kwargs": {"eps": 1e-8}}),
+    "grad-clip": ("max_grad_norm", 1.0),
+}
+
+
+def build_sb3(algo: str, seed: int, as_ours: tuple[str, ...] = ()):
+    """(model, VecNormalize env) of SB3's `algo` at the settings of the module docstring, with
+    PPO's settings named in `as_ours` (keys of `SB3_AS_OURS`) changed to ours."""
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
@@ -211,10 +221,13 @@ def build_sb3(algo: str, seed: int):
                     exploration_initial_eps=1.0, exploration_final_eps=0.05,
                     policy_kwargs={"net_arch": [256, 256]}, **common)
     else:
+        changes = {"policy_kwargs": {"net_arch": {"pi": [256, 256], "vf": [256, 256]},
+                                     "activation_fn": nn.ReLU}}
+        for name in as_ours:
+            key, value = SB3_AS_OURS[name]
+            changes[key] = {**changes[key], **value} if isinstance(value, dict) else value
         model = PPO("MlpPolicy", venv, n_steps=200, batch_size=128, n_epochs=4,
-                    gae_lambda=0.95, clip_range=0.2, ent_coef=0.01,
-                    policy_kwargs={"net_arch": {"pi": [256, 256], "vf": [256, 256]},
-                                   "activation_fn": nn.ReLU}, **common)
+                    gae_lambda=0.95, clip_range=0.2, ent_coef=0.01, **changes, **common)
     return model, venv
 
 
@@ -261,7 +274,8 @@ def evaluate_sb3(model, normalizer, algo: str, episodes: int) -> dict:
     return {**stats.summary(), "policy_ms_per_step": policy.median_forward_ms()}
 
 
-def run_sb3(algo: str, seed: int, frames: int, episodes: int) -> dict:
+def run_sb3(algo: str, seed: int, frames: int, episodes: int,
+            as_ours: tuple[str, ...] = ()) -> dict:
     # imported before the clock starts, as ours is (`run_ours`): `training_env_kwargs` imports
     # marl_arm.trainers (TorchRL), which took 2 of the 2.8 s of a first `build_sb3`
     import stable_baselines3.common.env_util  # noqa: F401
@@ -271,7 +285,7 @@ def run_sb3(algo: str, seed: int, frames: int, episodes: int) -> dict:
 
     torch.set_num_threads(1)
     start = time.perf_counter()
-    model, venv = build_sb3(algo, seed)
+    model, venv = build_sb3(algo, seed, as_ours)
     setup_s = time.perf_counter() - start
     counter = StepCounter(model.policy.optimizer)
     start = time.perf_counter()
@@ -318,11 +332,12 @@ def run_ours(algo: str, seed: int, frames: int, episodes: int, out: str) -> dict
 
 
 # -- one run, in a process of its own -----------------------------------------------------------
-def run_one(algo: str, library: str, seed: int, frames: int, episodes: int) -> dict:
+def run_one(algo: str, library: str, seed: int, frames: int, episodes: int,
+            as_ours: tuple[str, ...] = ()) -> dict:
     """Train and evaluate one run in this process; its row of the record."""
     load = os.getloadavg()
     if library == "sb3":
-        row = run_sb3(algo, seed, frames, episodes)
+        row = run_sb3(algo, seed, frames, episodes, as_ours)
     else:
         with tempfile.TemporaryDirectory() as scratch:
             row = run_ours(algo, seed, frames, episodes, os.path.join(scratch, "run"))
@@ -338,7 +353,8 @@ def run_in_subprocess(algo: str, library: str, seed: int, args) -> dict:
         path = os.path.join(scratch, "row.json")
         command = [sys.executable, os.path.abspath(__file__), "--one", algo, library, str(seed),
                    "--frames", str(args.frames), "--episodes", str(args.episodes),
-                   "--row-out", path]
+                   "--row-out", path, *(["--sb3-as-ours", *args.sb3_as_ours]
+                                         if args.sb3_as_ours else [])]
         subprocess.run(command, check=True)
         with open(path) as stream:
             return json.load(stream)
@@ -397,7 +413,9 @@ def markdown(record: dict) -> str:
              f"Task: our training defaults (state, 3 joints, cube, shaped reward scale 5, "
              f"50-step episodes), {record['frames']:,} frames per run in one process (ours 4 envs "
              f"stepped together, SB3 one). "
-             f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`. "
+             f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`"
+             + (f", except that SB3's PPO took ours for: {', '.join(record['sb3_as_ours'])} "
+                f"(`SB3_AS_OURS`). " if record.get("sb3_as_ours") else ". ") +
              f"Held-out success on {record['episodes']} episodes seeded from 1,000,000 (the "
              f"same episodes for every row), deterministic actions, with its Wilson 95% "
              f"interval. Wall clock: set-up plus training, evaluations excluded. The load "
@@ -484,8 +502,13 @@ def main() -> None:
                              "list of differences (trains nothing)")
     parser.add_argument("--one", nargs=3, metavar=("ALGO", "LIBRARY", "SEED"),
                         help=argparse.SUPPRESS)
+    parser.add_argument("--sb3-as-ours", nargs="+", choices=sorted(SB3_AS_OURS), default=[],
+                        help="SB3's PPO with these settings changed to ours (write to another "
+                             "--out)")
     parser.add_argument("--row-out", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.sb3_as_ours and "dqn" in args.algos:
+        parser.error("--sb3-as-ours changes PPO's settings only: pass --algos ppo")
     if args.redraw:
         path = os.path.join(args.out, "sb3_side_by_side.json")
         with open(path) as stream:
@@ -497,7 +520,8 @@ def main() -> None:
         require_sb3()
     if args.one:
         algo, library, seed = args.one
-        row = run_one(algo, library, int(seed), args.frames, args.episodes)
+        row = run_one(algo, library, int(seed), args.frames, args.episodes,
+                      tuple(args.sb3_as_ours))
         write_json_atomic(args.row_out, row)
         return
     load = [round(x, 2) for x in os.getloadavg()]
@@ -515,6 +539,7 @@ def main() -> None:
                       f"{row['final']['success_rate']:.2f}", flush=True)
     record = {"command": command, "note": args.note, "frames": args.frames,
               "episodes": args.episodes, "seeds": args.seeds, "loadavg_start": load,
+              "sb3_as_ours": args.sb3_as_ours,
               "loadavg_end": [round(x, 2) for x in os.getloadavg()],
               "rows": rows, "summary": summarise(rows), "differences": DIFFERENCES,
               **origin}

@@ -64,3 +64,16 @@ def test_the_success_goal_is_judged_from_the_seeds_as_a_finding_is(ours, sb3, go
     (line,) = side.verdicts({"rows": rows, "summary": summary})
     assert line.startswith("- `dqn`: ours / SB3 wall clock 0.90 (goal at most 0.5: not met)")
     assert line.endswith(f"at 5 vs 5 seeds (goal at least as high: {goal}).")
+
+
+def test_sb3_as_ours_changes_just_the_named_ppo_settings():
+    pytest.importorskip("stable_baselines3")
+    default, venv = side.build_sb3("ppo", seed=0)
+    venv.close()
+    changed, venv = side.build_sb3("ppo", seed=0, as_ours=("init", "adam-eps", "grad-clip"))
+    venv.close()
+    assert default.policy.ortho_init and not changed.policy.ortho_init
+    assert changed.policy.optimizer.defaults["eps"] == 1e-8 != \
+        default.policy.optimizer.defaults["eps"]
+    assert (default.max_grad_norm, changed.max_grad_norm) == (0.5, 1.0)
+    assert changed.policy.net_arch == default.policy.net_arch  # the rest stays SB3's setting
