@@ -98,6 +98,8 @@ def _bench(args: argparse.Namespace) -> None:
         try:
             run_study(study, options, command)
         except RunsDiverged as error:
+            if study == "sweep":  # the studies after it train with its picks
+                raise
             diverged.append(str(error))
         print(f"{study}: {os.path.join(args.out, study, 'table.md')}"
               + _staleness(os.path.join(args.out, study)))

@@ -513,9 +513,12 @@ def test_a_diverged_run_is_left_out_of_a_table_that_names_it(smoke, tmp_path, ca
     assert not os.path.exists(os.path.join(job["run_dir"], "result.json"))
     assert {d: os.stat(os.path.join(d, "result.json")).st_mtime_ns for d in others} == others
     assert job["label"] not in {row["label"] for row in read_runs(tmp_path / study)}
-    table = (tmp_path / study / "table.md").read_text()
-    assert (f"**Not in this table**: {job['label']} seed 0 (the loss became nan at frame "
-            f"{config.frames}") in table
+    named = (f"**Not in this table**: {job['label']} seed 0 (the loss became nan at frame "
+             f"{config.frames}")
+    assert named in (tmp_path / study / "table.md").read_text()
+    other = next(j["label"] for j in jobs if j["kind"] == "train" and j["label"] != job["label"])
+    _bench(study, tmp_path, rows=(other,))  # redrawing from another row still names the run
+    assert named in (tmp_path / study / "table.md").read_text()
 
 
 def test_the_headline_evaluates_every_run_on_each_object_set(smoke):

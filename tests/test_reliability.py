@@ -384,22 +384,25 @@ def test_a_killed_bench_takes_its_worker_processes_with_it(tmp_path):
 def test_a_killed_worker_process_ends_the_bench_with_one_line(tmp_path):
     """A `--workers` process killed under the bench (as the out-of-memory killer does) ends
     it with one line and status 2, not a traceback; the runs it finished stay."""
-    bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
-                              "--profile", "smoke", "--workers", "2", "--out", str(tmp_path)],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    out, log = tmp_path / "results", tmp_path / "stderr.txt"
+    with open(log, "w") as stderr:
+        bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
+                                  "--profile", "smoke", "--workers", "2", "--out", str(out)],
+                                 stdout=subprocess.DEVNULL, stderr=stderr)
     deadline, workers = time.monotonic() + 300, []
-    try:  # one worker killed once both train (their jobs' configs written)
-        while len(workers) < 2 or len(list(tmp_path.glob("*/runs/*/*/config.json"))) < 2:
+    try:  # one worker killed as soon as a run has finished, the other jobs still to come
+        while len(workers) < 2 or not list(out.glob("*/runs/*/*/result.json")):
             assert bench.poll() is None and time.monotonic() < deadline
-            time.sleep(0.1)
+            time.sleep(0.05)
             workers = [child for child in _children(bench.pid)
                        if "spawn_main" in " ".join(_cmdline(child))]
-        finished = {path: path.read_bytes() for path in tmp_path.glob("*/runs/*/*/result.json")}
+        finished = {path: path.read_bytes() for path in out.glob("*/runs/*/*/result.json")}
         workers[0].kill()
-        _, err = bench.communicate(timeout=120)
+        bench.wait(timeout=120)
     finally:
         bench.kill()
-    assert bench.returncode == 2
+    err = log.read_text()
+    assert bench.returncode == 2 and finished
     (line,) = [line for line in err.splitlines() if line.startswith("marl-arm bench: error")]
     assert line.startswith("marl-arm bench: error: a worker process ended abruptly") and \
         "run the same command again" in line

@@ -73,6 +73,17 @@ def test_the_picks_of_a_smoke_sweep_tune_nothing(tmp_path):
         read_picks(str(tmp_path), "replay", ["dqn"])
 
 
+def test_the_picks_of_a_sweep_with_an_unfinished_run_tune_nothing(tmp_path):
+    """A point scored on the seeds that did not diverge would favour unstable settings."""
+    write_picks(tmp_path, {"dqn": {"lr": 1e-3}})
+    meta = tmp_path / "sweep" / "meta.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "unfinished_runs": [
+        {"label": "dqn lr=3e-3", "seed": 2, "reason": "the loss became nan at frame 800"}]}))
+    with pytest.raises(ValueError, match=r"the sweep has runs that did not finish \('dqn "
+                                         r"lr=3e-3' seed 2\): run `marl-arm bench sweep"):
+        read_picks(str(tmp_path), "replay", ["dqn"])
+
+
 def test_the_sweeps_table_states_its_picks_and_the_other_studies_read_them(tmp_path):
     from marl_arm.bench.records import read_runs
 

@@ -141,7 +141,7 @@ def regenerate(study_dir: str) -> dict:
         header += ("**Not in this table**: " + "; ".join(
             f"{run['label']} seed {run['seed']} ({run['reason']})" for run in unfinished)
             + ". The rows aggregate the runs that finished; the same command retries these "
-              "from their last checkpoint.\n\n")
+              "(from their last checkpoint, if any; a seeded divergence comes back).\n\n")
     write_text_atomic(os.path.join(study_dir, "table.md"), header + table_markdown(table))
     write_text_atomic(os.path.join(study_dir, "table.csv"), table_csv(table))
     write_json_atomic(os.path.join(study_dir, "marl_eval.json"), to_marl_eval(rows))

@@ -34,12 +34,13 @@ from marl_arm.bench.tuning import TUNED_PROFILES, read_picks
 from marl_arm.locks import DirectoryBusy, claim
 from marl_arm.provenance import provenance
 from marl_arm.trainers.config import shared_options_for
+from marl_arm.trainers.trainer import TrainingDiverged
 
 EVAL_SEED = 1_000_000
 BASELINES = ("random", "preset", "scripted")
 
 
-class RunsDiverged(FloatingPointError):
+class RunsDiverged(TrainingDiverged):
     """Runs of a study stopped on a non-finite loss; its table was written without them."""
 
 
@@ -139,7 +140,7 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
     waited_for: list[dict] = []
-    diverged: list[tuple[dict, FloatingPointError]] = []
+    diverged: list[tuple[dict, TrainingDiverged]] = []
     try:
         for job, failure in _execute(pending, options, waited_for):
             bar.update(1)
@@ -158,7 +159,8 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     try:
         meta = _write_study_files(study_name, options, _table_jobs(study_name, options, jobs),
                                   study_dir, command, origin, {
-            "jobs_run_this_invocation": len(pending) - len(waited_for) - derived,
+            "jobs_run_this_invocation": len(pending) - len(waited_for) - derived
+                                        - len(diverged),
             "jobs_taken_from_other_studies": derived,
             "seconds_this_invocation": round(time.perf_counter() - started, 1)})
     finally:
@@ -167,14 +169,16 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
         runs = ", ".join(f"{job['label']!r} seed {job['seed']}" for job, _ in diverged)
         raise RunsDiverged(f"{study_name}: {len(diverged)} run(s) stopped on a non-finite loss "
                            f"({runs}; {diverged[0][1]}) and are left out of its table; the "
-                           f"same command retries them from their last checkpoint")
+                           f"same command retries them (from their last checkpoint, if any; "
+                           f"a seeded divergence comes back)")
     return meta
 
 
 def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> list[dict]:
     """The jobs the study's files are written from: `jobs`, and under `--rows` the finished
-    runs of every row at the profile's seeds or `--seeds`, the more, so that an invocation that
-    fills in some rows redraws the whole table, in the study's order (seed by seed, then the
+    runs of every row at the profile's seeds or `--seeds`, the more (and the started ones, which
+    the table names as unfinished), so that an invocation that fills in some rows redraws the
+    whole table, in the study's order (seed by seed, then the
     baselines). A run trained with another config than its row now declares (a pick changed
     since) is left out, as a row that cannot be planned now (no pick yet) is, each said."""
     if options.rows is None:
@@ -189,7 +193,8 @@ def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> lis
             print(f"marl-arm bench: row {spec.label!r} is left out of the table: {error}",
                   file=sys.stderr)
             continue
-        for job in filter(is_finished, planned):
+        # a started run that has not finished (one that diverged, say) is named in the table
+        for job in (j for j in planned if is_finished(j) or os.path.isdir(j["run_dir"])):
             if job["run_dir"] in every:
                 continue
             if config_differences(job):
@@ -234,7 +239,7 @@ def _write_study_files(study_name: str, options: BenchOptions, jobs: list[dict],
 
 
 def _execute(jobs: list[dict], options: BenchOptions, waited_for: list[dict]):
-    """Run `jobs`; yields (job, None) as each job finishes, or (job, the `FloatingPointError`)
+    """Run `jobs`; yields (job, None) as each job finishes, or (job, the `TrainingDiverged`)
     for one whose loss became non-finite. A job another invocation holds is left to it and
     waited for after the rest (and appended to `waited_for`), so that two invocations on one
     folder share the work and each job is trained once."""
@@ -248,7 +253,7 @@ def _execute(jobs: list[dict], options: BenchOptions, waited_for: list[dict]):
 
 
 def _execute_pass(jobs: list[dict], options: BenchOptions, wait: bool):
-    """Yields (job, None) as each job finishes, (job, FloatingPointError) for one that
+    """Yields (job, None) as each job finishes, (job, TrainingDiverged) for one that
     diverged, or (job, DirectoryBusy) for a job that another process holds when `wait` is
     false."""
     if not jobs:
@@ -262,12 +267,12 @@ def _execute_pass(jobs: list[dict], options: BenchOptions, wait: bool):
         yield from _execute_processes(jobs, options.workers, wait)
 
 
-def _outcome(get_result) -> DirectoryBusy | FloatingPointError | None:
-    """Call `get_result`; the `DirectoryBusy` it raised, or the `FloatingPointError` of a
-    diverged run (`trainers.trainer.TrainingDiverged`), if it did."""
+def _outcome(get_result) -> DirectoryBusy | TrainingDiverged | None:
+    """Call `get_result`; the `DirectoryBusy` or `TrainingDiverged` (a diverged run) it
+    raised, if it did."""
     try:
         get_result()
-    except (DirectoryBusy, FloatingPointError) as error:
+    except (DirectoryBusy, TrainingDiverged) as error:
         return getattr(error, "cause", error)  # a Ray task's error carries the original
     return None
 

@@ -77,13 +77,13 @@ def picks_path(out: str) -> str:
     return here if os.path.exists(here) or not os.path.exists(committed) else committed
 
 
-def _sweep_profile(sweep_dir: str) -> str | None:
-    """The profile the sweep in `sweep_dir` was run under (its `meta.json`), or None."""
+def _sweep_meta(sweep_dir: str) -> dict:
+    """The sweep's `meta.json` in `sweep_dir` ({} when there is none)."""
     path = os.path.join(sweep_dir, "meta.json")
     if not os.path.exists(path):
-        return None
+        return {}
     with open(path) as stream:
-        return json.load(stream).get("profile")
+        return json.load(stream)
 
 
 def read_picks(out: str, study: str, algos: list[str]) -> dict:
@@ -96,11 +96,17 @@ def read_picks(out: str, study: str, algos: list[str]) -> dict:
     if not os.path.exists(path):
         raise ValueError(f"study {study!r} trains with the sweep's picks and there is no {path}: "
                          f"run `marl-arm bench sweep --profile quick` first")
-    profile = _sweep_profile(os.path.dirname(path))
+    meta = _sweep_meta(os.path.dirname(path))
+    profile = meta.get("profile")
     if profile not in TUNED_PROFILES:
         raise ValueError(f"study {study!r} trains with the sweep's picks, and {path} comes from "
                          f"its {profile!r} profile: rerun the sweep under one of "
                          f"{TUNED_PROFILES}")
+    if meta.get("unfinished_runs"):  # a point scored on the seeds that did not diverge
+        runs = ", ".join(f"{run['label']!r} seed {run['seed']}" for run in meta["unfinished_runs"])
+        raise ValueError(f"study {study!r} trains with the sweep's picks, and the sweep has "
+                         f"runs that did not finish ({runs}): run `marl-arm bench sweep "
+                         f"--profile {profile}` again first")
     with open(path) as stream:
         picks = json.load(stream)["picks"]
     missing = sorted(algo for algo in set(algos)
