@@ -507,7 +507,7 @@ def main() -> None:
                              "--out)")
     parser.add_argument("--row-out", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.sb3_as_ours and "dqn" in args.algos:
+    if args.sb3_as_ours and "dqn" in ([args.one[0]] if args.one else args.algos):
         parser.error("--sb3-as-ours changes PPO's settings only: pass --algos ppo")
     if args.redraw:
         path = os.path.join(args.out, "sb3_side_by_side.json")
