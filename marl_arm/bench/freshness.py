@@ -64,8 +64,9 @@ def _commit_reason(meta: dict, root: str | None) -> str | None:
     records its code's hash, not its commit). Passed over, where the hashes alone decide: a
     commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the runs'
     hashes record (its commit's files are not what trained them)."""
-    for invocation in meta.get("invocations", ()):
-        commit = invocation.get("git_commit")
+    commits = dict.fromkeys(invocation.get("git_commit") for invocation
+                            in meta.get("invocations", ()))  # each asked of git once
+    for commit in commits:
         if not commit or commit.endswith("-dirty"):
             continue
         changed = training_code_changes(commit, root)
