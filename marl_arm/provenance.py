@@ -143,16 +143,23 @@ def _training_files(root: str) -> list[str]:
 
 def _algorithm_files(root: str, algo: str | None) -> list[str]:
     """The files under `ALGORITHMS_DIR` that define `algo`'s classes and their bases."""
+    return [os.path.join(root, path) for path in algorithm_modules(algo)]
+
+
+def algorithm_modules(algo: str | None) -> set[str]:
+    """The repository-relative paths (with "/") of the modules under `ALGORITHMS_DIR` that
+    define `algo`'s classes and their bases; none without `algo`. Raises ValueError for an
+    algorithm that is not registered."""
     if algo is None:
-        return []
+        return set()
     from marl_arm.trainers.algorithms import get_algorithm
 
     algorithm = get_algorithm(algo)
     package = ALGORITHMS_DIR.replace(os.sep, ".") + "."
     modules = {cls.__module__ for owner in (algorithm, algorithm.config_class)
                for cls in owner.__mro__ if cls.__module__.startswith(package)}
-    return [os.path.join(root, ALGORITHMS_DIR, module[len(package):] + ".py")
-            for module in modules]
+    folder = ALGORITHMS_DIR.replace(os.sep, "/")
+    return {f"{folder}/{module[len(package):]}.py" for module in modules}
 
 
 def provenance() -> dict:

@@ -354,6 +354,48 @@ def test_a_study_trained_at_another_commits_training_code_or_a_dirty_one_is_stal
     assert reason(first + "-dirty") is None
 
 
+def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(tmp_path):
+    """Between the commit a study ran at and the checkout, only the PPO family's module
+    changed: a table of dqn rows (and one of baselines) is current by the commit rule, one with
+    a ppo row is stale and names the file, and so is one whose rows are not known."""
+    from marl_arm.bench.freshness import stale_reason
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True,
+                              text=True).stdout.strip()
+
+    git("init", "-q")
+    git("config", "user.email", "test@example.com")
+    git("config", "user.name", "test")
+    algorithms = tmp_path / "marl_arm" / "trainers" / "algorithms"
+    algorithms.mkdir(parents=True)
+    for module in ("base", "dqn", "q_learning", "clipped_ppo", "ppo", "__init__"):
+        (algorithms / f"{module}.py").write_text("x = 1\n")
+    git("add", "-A")
+    git("commit", "-qm", "first")
+    first = git("rev-parse", "HEAD")
+    (algorithms / "clipped_ppo.py").write_text("x = 2\n")
+    (algorithms / "__init__.py").write_text("x = 2\n")  # the registry: no run executes it
+    git("commit", "-qam", "the PPO family")
+
+    def reason(*algos, rows=True):
+        meta = {"code_hash": "any", "invocations": [{"git_commit": first}]}
+        runs = [{"label": a, "kind": "final", "algo": a, "code_hash": "any"} for a in algos]
+        runs.append({"label": "random", "kind": "baseline", "algo": None, "code_hash": "any"})
+        return stale_reason(meta, runs if rows else None, current="any", root=str(tmp_path))
+
+    assert reason("dqn") is None
+    assert reason() is None
+    assert reason("dqn", "ppo").endswith(
+        "differs from this checkout's in marl_arm/trainers/algorithms/clipped_ppo.py; rerun it "
+        "to make it current")
+    assert "clipped_ppo.py" in reason(rows=False)
+    assert "clipped_ppo.py" in reason("dqn", "no-such-algo")  # unknown: every module counts
+    (algorithms / "base.py").write_text("x = 2\n")  # every algorithm's base
+    git("commit", "-qam", "the base")
+    assert "base.py" in reason("dqn")
+
+
 def test_each_run_says_whether_it_was_trained_with_the_current_code():
     from marl_arm.bench.freshness import stale_reason
 

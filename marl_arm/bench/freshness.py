@@ -9,9 +9,11 @@ algorithm is current, one with any other is stale, and the reason names the rows
 other code (or with none recorded). A study none of whose runs recorded a hash falls back on
 `meta.json`'s `code_hash` (that of the first invocation that trained), which before this rule
 covered all of `marl_arm/` and so never matches now. A study is stale too when one of its
-invocations ran at a commit whose training code differs from this checkout's (any
-algorithm's: the commit is what a reader can check out and rerun). `marl-arm bench` and
-`marl-arm plot` say when a study is stale.
+invocations ran at a commit whose training code differs from this checkout's in a file its runs
+execute (the commit is what a reader can check out and rerun): the shared training code, or an
+algorithm module of one of its rows' algorithms, the files `code_hash` reads for them; a change
+to another algorithm's module leaves it current. `marl-arm bench` and `marl-arm plot` say when
+a study is stale.
 """
 from __future__ import annotations
 
@@ -20,7 +22,14 @@ import os
 import subprocess
 
 from marl_arm.bench.records import RUNS_NAME, read_runs
-from marl_arm.provenance import REPO_ROOT, TRAINING_CODE, code_hash
+from marl_arm.provenance import (
+    ALGORITHMS_DIR,
+    REPO_ROOT,
+    SHARED_ALGORITHM_FILES,
+    TRAINING_CODE,
+    algorithm_modules,
+    code_hash,
+)
 
 _RESULT_KINDS = ("final", "baseline")
 
@@ -31,7 +40,7 @@ def stale_reason(meta: dict, rows: list[dict] | None = None,
     run was trained with the current code of its algorithm (`current`, if given, stands for
     the current code of every algorithm and of the metadata) at a commit whose training code
     is that of the checkout at `root` (default: this one)."""
-    return _hash_reason(meta, rows, current) or _commit_reason(meta, root)
+    return _hash_reason(meta, rows, current) or _commit_reason(meta, root, _study_modules(rows))
 
 
 def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> str | None:
@@ -59,17 +68,43 @@ def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> st
     return None
 
 
-def _commit_reason(meta: dict, root: str | None) -> str | None:
+def _study_modules(rows: list[dict] | None) -> set[str] | None:
+    """The algorithm modules the learned runs among `rows` execute (`algorithm_modules` of
+    each one's algorithm), or None, standing for every module, where that is unknown: no rows,
+    or an algorithm that is no longer registered."""
+    if rows is None:
+        return None
+    modules: set[str] = set()
+    for algo in {row.get("algo") for row in rows if row["kind"] == "final"}:
+        try:
+            modules |= algorithm_modules(algo)
+        except ValueError:
+            return None
+    return modules
+
+
+def _bears_on(path: str, modules: set[str] | None) -> bool:
+    """Whether a change to the training file `path` (repository-relative, "/") changes what
+    runs that execute the algorithm `modules` (None: all of them) compute."""
+    folder, name = path.rpartition("/")[::2]
+    if modules is None or folder != ALGORITHMS_DIR.replace(os.sep, "/"):
+        return True
+    return name in SHARED_ALGORITHM_FILES or path in modules
+
+
+def _commit_reason(meta: dict, root: str | None, modules: set[str] | None) -> str | None:
     """`stale_reason` by the commits of the study's invocations, those its header names (a run
-    records its code's hash, not its commit). Passed over, where the hashes alone decide: a
-    commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the runs'
-    hashes record (its commit's files are not what trained them)."""
+    records its code's hash, not its commit), counting only the changed files that bear on
+    runs of the algorithm `modules` (`_bears_on`). Passed over, where the hashes alone decide:
+    a commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the
+    runs' hashes record (its commit's files are not what trained them)."""
     commits = dict.fromkeys(invocation.get("git_commit") for invocation
                             in meta.get("invocations", ()))  # each asked of git once
     for commit in commits:
         if not commit or commit.endswith("-dirty"):
             continue
-        changed = training_code_changes(commit, root)
+        changed = [path for path in training_code_changes(commit, root) or ()
+                   if _bears_on(path, modules)]
         if changed:
             return (f"trained at commit {commit[:12]}, whose training code differs from this "
                     f"checkout's in {', '.join(changed)}; rerun it to make it current")

@@ -135,7 +135,8 @@ def regenerate(study_dir: str) -> dict:
     elif rows:
         header += ("**Current** (as of this table's last redraw): every run was trained with "
                    "the current training code of its algorithm (the `code_hash` it records), "
-                   "and every commit named above has this checkout's training code.\n\n")
+                   "and every commit named above has this checkout's code in the training "
+                   "files its runs execute.\n\n")
     unfinished = meta.get("unfinished_runs")
     if unfinished:
         header += ("**Not in this table**: " + "; ".join(
