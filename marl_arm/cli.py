@@ -83,7 +83,8 @@ def _bench(args: argparse.Namespace) -> None:
 
     options = BenchOptions(study=args.study, profile=args.profile, seeds=args.seeds,
                            workers=args.workers, ray_address=args.ray_address, out=args.out,
-                           rows=tuple(args.rows) if args.rows else None)
+                           rows=tuple(args.rows) if args.rows else None,
+                           rerun_stale=args.rerun_stale)
     command = "marl-arm " + " ".join(args.argv)
     if args.plan:
         from marl_arm.bench import plan_jobs
@@ -91,7 +92,8 @@ def _bench(args: argparse.Namespace) -> None:
 
         for study in options.studies():
             jobs = plan_jobs(study, options.profile, options.seeds, options.out, options.rows)
-            print(plan_summary(study, jobs, options.profile, options.out))
+            print(plan_summary(study, jobs, options.profile, options.out,
+                               options.rerun_stale))
         return
     diverged = []
     for study in options.studies():  # a study with diverged runs does not stop the next
@@ -185,6 +187,10 @@ def _add_bench_parsers(commands) -> None:
     bench.add_argument("--rows", nargs="+", default=None, metavar="LABEL",
                        help="train only these rows of the study, by label (default: all); "
                             "the table it redraws keeps the other rows' finished runs")
+    bench.add_argument("--rerun-stale", action="store_true",
+                       help="also retrain the finished runs trained with other code than their "
+                            "algorithm's current code (those a stale table names), each from "
+                            "scratch; its old result is kept until the new one is written")
     bench.add_argument("--plan", action="store_true",
                        help="print the runs and frames it would train, and the hours they "
                             "would take at the speed committed runs measured; run nothing")

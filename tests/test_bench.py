@@ -563,6 +563,44 @@ def test_a_diverged_run_is_left_out_of_a_table_that_names_it(smoke, tmp_path, ca
     assert named in (tmp_path / study / "table.md").read_text()
 
 
+def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_its_result(
+        smoke, tmp_path):
+    """One finished run records another code hash, in its result and as the hash its directory
+    started with (as after a training-code change). A plain bench keeps it and calls the table
+    stale; `--rerun-stale`, killed once the old run is retired, has kept the old result aside;
+    run again, the run is trained from scratch (not resumed: its result would say "mixed") to
+    the seeded result of today's code, the table is current, and no other run was touched."""
+    from marl_arm.atomic import write_json_atomic
+    from marl_arm.bench.jobs import STALE_RESULT_NAME, read_result
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    jobs = plan_jobs(study, "smoke", None, str(tmp_path))
+    job = next(j for j in jobs if j["kind"] == "train")
+    old = {**read_result(job), "code_hash": "0" * 64}
+    write_json_atomic(os.path.join(job["run_dir"], "result.json"), old)
+    with open(os.path.join(job["run_dir"], "code_hash.txt"), "w") as stream:
+        stream.write("0" * 64 + "\n")
+    others = {j["run_dir"]: os.stat(os.path.join(j["run_dir"], "result.json")).st_mtime_ns
+              for j in jobs if j is not job}
+
+    _bench(study, tmp_path)
+    assert read_result(job) == old
+    assert f"rows {job['label']} were trained with code 000000000000" in \
+        (tmp_path / study / "table.md").read_text()
+    argv = ["bench", study, "--profile", "smoke", "--out", str(tmp_path), "--rerun-stale"]
+    kill_cli_when(argv, os.path.join(job["run_dir"], STALE_RESULT_NAME))
+    assert not os.path.exists(os.path.join(job["run_dir"], "result.json"))
+    with open(os.path.join(job["run_dir"], STALE_RESULT_NAME)) as stream:
+        assert json.load(stream) == old
+    cli_main(argv)
+    assert read_result(job)["code_hash"] == code_hash(job["train"]["algo"])
+    assert not os.path.exists(os.path.join(job["run_dir"], STALE_RESULT_NAME))
+    assert {d: os.stat(os.path.join(d, "result.json")).st_mtime_ns for d in others} == others
+    assert _comparable_rows(tmp_path / study) == _comparable_rows(smoke / study)
+    assert "**Current**" in (tmp_path / study / "table.md").read_text()
+
+
 def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
     from marl_arm.bench.studies.headline import EVALUATIONS
 

@@ -19,7 +19,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from marl_arm.bench.jobs import is_finished, process_code_hash
+from marl_arm.bench.jobs import needs_running, process_code_hash
 from marl_arm.bench.records import RUNS_NAME, read_runs
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
@@ -84,13 +84,15 @@ def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
                   f"{reference}'s ratio between the two settings)")
 
 
-def plan_summary(study: str, jobs: list[dict], profile: str, out: str) -> str:
+def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
+                 rerun_stale: bool = False) -> str:
     """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
-    hours they would take at the measured rates."""
+    hours they would take at the measured rates (stale finished runs counted as to train under
+    `rerun_stale`)."""
     from marl_arm.bench.reuse import derive_result
 
     trained = [job for job in jobs if job["kind"] == "train"]
-    unfinished = [job for job in trained if not is_finished(job)]
+    unfinished = [job for job in trained if needs_running(job, rerun_stale)]
     left = [job for job in unfinished
             if derive_result(job, process_code_hash(job["train"]["algo"])) is None]
     taken = len(unfinished) - len(left)

@@ -55,7 +55,8 @@ def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> st
         labels = list(dict.fromkeys(row["label"] for row in other))
         was = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
         return (f"rows {', '.join(labels)} were trained with code {', '.join(was)}, not the "
-                f"current code of their algorithms; rerun them to make the table current")
+                f"current code of their algorithms; rerun them (`--rerun-stale`) to make the "
+                f"table current")
     trained, current = meta.get("code_hash"), current or code_hash()
     if trained is None:
         return (f"trained at commit {meta.get('git_commit')}, before code hashes were recorded; "

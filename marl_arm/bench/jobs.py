@@ -6,15 +6,19 @@ writes `result.json` in its directory, atomically, as its last act: a directory 
 finished and is never run again; one without it is resumed from its checkpoint, unless another
 study's finished run is the same run (`marl_arm.bench.reuse`). The result records the
 `code_hash` of the training code that trained it (`marl_arm.bench.freshness`), or `mixed:...`
-when the run was resumed under other code than it started with.
+when the run was resumed under other code than it started with. A finished job whose hash is
+not its algorithm's current one is stale (`is_stale`); a job marked `rerun_stale` retrains it
+from scratch, its old result kept aside (`result.stale.json`) until the new one is written.
 """
 from __future__ import annotations
 
 import functools
 import json
 import os
+import shutil
 
 RESULT_NAME = "result.json"
+STALE_RESULT_NAME = "result.stale.json"  # a stale result, kept while its job is retrained
 STARTED_WITH_NAME = "code_hash.txt"  # the code hash a run directory's first start ran
 
 
@@ -24,6 +28,19 @@ def result_path(job: dict) -> str:
 
 def is_finished(job: dict) -> bool:
     return os.path.exists(result_path(job))
+
+
+def is_stale(job: dict) -> bool:
+    """Whether `job` finished with other training code than its algorithm's current code (or
+    with none recorded): the runs a stale table names (`marl_arm.bench.freshness`)."""
+    return is_finished(job) and read_result(job).get("code_hash") != process_code_hash(
+        job["train"]["algo"] if job["kind"] == "train" else None)
+
+
+def needs_running(job: dict, rerun_stale: bool = False) -> bool:
+    """Whether running `job` trains (or evaluates) anything: it is unfinished, or stale and
+    `rerun_stale` asks for it to be trained again."""
+    return not is_finished(job) or (rerun_stale and is_stale(job))
 
 
 def config_differences(job: dict) -> list[str]:
@@ -112,24 +129,47 @@ def run_job(job: dict, wait: bool = True) -> dict:
 
     owner = claim(job["run_dir"], wait=wait)
     try:
-        if is_finished(job):  # checked under the claim: another invocation may have run it
+        # checked under the claim: another invocation may have run it
+        if is_finished(job) and job.get("rerun_stale") and is_stale(job):
+            _retire(job)
+        if is_finished(job):
             return read_result(job)
         from marl_arm.atomic import write_json_atomic
 
+        result = None
         if job["kind"] == "train":  # a run another study trained the same way is not retrained
             from marl_arm.bench.reuse import derive_result
 
-            derived = derive_result(job, process_code_hash(job["train"]["algo"]))
-            if derived is not None:
-                write_json_atomic(result_path(job), derived)
-                return derived
-        trained_with = _trained_with(job)
-        result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
-                  "code_hash": trained_with}
+            result = derive_result(job, process_code_hash(job["train"]["algo"]))
+        if result is None:
+            trained_with = _trained_with(job)
+            result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
+                      "code_hash": trained_with}
         write_json_atomic(result_path(job), result)
+        stale = os.path.join(job["run_dir"], STALE_RESULT_NAME)
+        if os.path.exists(stale):
+            os.remove(stale)  # replaced
         return result
     finally:
         owner.release()
+
+
+def _retire(job: dict) -> None:
+    """Make stale `job`'s directory a fresh start: what its old training left removed
+    (checkpoints, metrics, the hash it started with: nothing of the old code is resumed),
+    then, last, its result moved aside to `STALE_RESULT_NAME`. Killed midway, the directory
+    is still finished and stale; killed after, it is a fresh start that has lost no result."""
+    from marl_arm.locks import LOCK_NAME
+
+    for name in os.listdir(job["run_dir"]):
+        if name in (RESULT_NAME, STALE_RESULT_NAME, LOCK_NAME):
+            continue
+        path = os.path.join(job["run_dir"], name)
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path)
+        else:
+            os.remove(path)
+    os.replace(result_path(job), os.path.join(job["run_dir"], STALE_RESULT_NAME))
 
 
 @functools.lru_cache(maxsize=None)

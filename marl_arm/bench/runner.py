@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from marl_arm.bench.jobs import config_differences, is_finished, run_job
+from marl_arm.bench.jobs import config_differences, is_finished, needs_running, run_job
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
@@ -59,6 +59,7 @@ class BenchOptions:
     ray_address: str | None = None
     out: str = "results"
     rows: tuple[str, ...] | None = None  # row labels to run (None: every row)
+    rerun_stale: bool = False  # retrain finished runs trained with other code than today's
 
     def __post_init__(self):
         if self.study != "all":
@@ -135,7 +136,8 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     _refuse_changed_configs(jobs)
     study_dir = os.path.join(options.out, study_name)
     os.makedirs(study_dir, exist_ok=True)
-    pending = [job for job in jobs if not is_finished(job)]
+    pending = [{**job, "rerun_stale": True} if is_finished(job) else job
+               for job in jobs if needs_running(job, options.rerun_stale)]
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
