@@ -317,19 +317,25 @@ def test_a_study_is_stale_unless_trained_with_the_current_code():
                                                              "git_commit": "abc"})
 
 
+def _new_git_repo(path):
+    """`git(*args)` (its output, stripped) in a new repository at `path`."""
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=path, check=True, capture_output=True,
+                              text=True).stdout.strip()
+
+    git("init", "-q")
+    git("config", "user.email", "test@example.com")
+    git("config", "user.name", "test")
+    return git
+
+
 def test_a_study_trained_at_another_commits_training_code_or_a_dirty_one_is_stale(tmp_path):
     """The commits of the invocations are checked against the checkout with git: one whose
     training code differs makes the study stale; one whose other files differ does not, nor one
     git does not know or one with uncommitted changes (the runs' hashes judge those)."""
     from marl_arm.bench.freshness import stale_reason, training_code_changes
 
-    def git(*args):
-        return subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True,
-                              text=True).stdout.strip()
-
-    git("init", "-q")
-    git("config", "user.email", "test@example.com")
-    git("config", "user.name", "test")
+    git = _new_git_repo(tmp_path)
     (tmp_path / "marl_arm" / "sim").mkdir(parents=True)
     (tmp_path / "marl_arm" / "sim" / "grasp.py").write_text("SUBSTEPS = 16\n")
     (tmp_path / "README.md").write_text("one\n")
@@ -360,13 +366,7 @@ def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(
     a ppo row is stale and names the file, and so is one whose rows are not known."""
     from marl_arm.bench.freshness import stale_reason
 
-    def git(*args):
-        return subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True,
-                              text=True).stdout.strip()
-
-    git("init", "-q")
-    git("config", "user.email", "test@example.com")
-    git("config", "user.name", "test")
+    git = _new_git_repo(tmp_path)
     algorithms = tmp_path / "marl_arm" / "trainers" / "algorithms"
     algorithms.mkdir(parents=True)
     for module in ("base", "dqn", "q_learning", "clipped_ppo", "ppo", "__init__"):
