@@ -24,8 +24,7 @@ budget:
 | setting | ours (`TrainConfig` defaults) | Stable-Baselines3 |
 |---|---|---|
 | network | MLP 256x256, ReLU, PyTorch's default init | `net_arch=[256, 256]`, ReLU (DQN's default) |
-| optimiser | Adam, lr 3e-4 (eps 1e-8 for DQN, 1e-5 for PPO) | Adam, `learning_rate=3e-4` (eps 1e-8 for DQN, 1e-5 for PPO's `ActorCriticPolicy`) |
-| gradient clip | norm 10 (DQN), 0.5 (PPO) | `max_grad_norm` defaults: 10 (DQN), 0.5 (PPO) |
+| optimiser | Adam, lr 3e-4 (eps 1e-8) | Adam, `learning_rate=3e-4` (eps 1e-8) |
 | discount | 0.95 | `gamma=0.95` |
 | DQN batch | 128 | `batch_size=128` |
 | DQN update ratio | 25 updates after each 200-frame batch: one per 8 frames on average | `train_freq=8, gradient_steps=1` |
@@ -141,6 +140,10 @@ DIFFERENCES = """\
 - **Advantage normalisation.** Both per minibatch, (A - mean) / std with the sample std: ours
   `normalize_advantage=True` (TorchRL `_standardize`, std floored at 1e-6; our batches carry no
   `shifted_valid` mask), SB3 `normalize_advantage=True` (std + 1e-8).
+- **Gradient clipping.** Ours: norm 1.0 (`clipped_ppo.GRADIENT_CLIP_NORM`); SB3: 0.5
+  (`max_grad_norm` default).
+- **Optimiser.** Ours: Adam, eps 1e-8 (PyTorch's default); SB3's `ActorCriticPolicy`: Adam with
+  eps 1e-5.
 - **Initialisation.** Ours: PyTorch's default (Kaiming-uniform) for every layer; SB3:
   orthogonal (`ortho_init=True`), gain sqrt(2) for the hidden layers, 0.01 for the action
   logits, 1 for the value head, so its initial policy is near uniform.
@@ -153,9 +156,7 @@ DIFFERENCES = """\
 - **Same**: the clipped ratio objective (clip 0.2), entropy bonus 0.01 on the summed entropy of
   the per-joint categoricals, GAE lambda 0.95 computed once per rollout with the collecting
   critic, 4 shuffled epochs over minibatches of 128 and 72, separate actor and critic networks,
-  one Adam for both, no KL early stop (SB3 `target_kl=None`); the gradient norm clipped at 0.5
-  and Adam's eps 1e-5 (ours `clipped_ppo.GRADIENT_CLIP_NORM` and `ADAM_EPS` since 2026-12-17,
-  before them 1.0 and PyTorch's 1e-8: `--sb3-as-ours grad-clip` and `adam-eps` give SB3 those).
+  one Adam for both, no KL early stop (SB3 `target_kl=None`).
 """
 
 
@@ -191,12 +192,10 @@ class StepCounter:
 
 # -- Stable-Baselines3 --------------------------------------------------------------------------
 # `--sb3-as-ours`: SB3's PPO with one of its settings changed to ours, to find which difference
-# makes its success (`DIFFERENCES`); each is a keyword of SB3's `PPO` or of its policy. Ours took
-# SB3's eps and clip on 2026-12-17: `adam-eps` and `grad-clip` give SB3 ours' settings before
-# then, so that the results they made (`results/speed/sb3_as_ours/`) can be rerun.
+# makes its success (`DIFFERENCES`); each is a keyword of SB3's `PPO` or of its policy.
 SB3_AS_OURS = {
     "init": ("policy_kwargs", {"ortho_init": False}),  # PyTorch's default initialisation
-    "adam-eps": ("policy_kwargs", {"optimizer_kwargs": {"eps": 1e-8}}),  # PyTorch's default
+    "adam-eps": ("policy_kwargs", {"optimizer_kwargs": {"eps": 1e-8}}),
     "grad-clip": ("max_grad_norm", 1.0),
 }
 

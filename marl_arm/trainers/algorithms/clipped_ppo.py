@@ -30,12 +30,7 @@ from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
 from marl_arm.trainers.normalization import observation_statistics, proprio_statistics
 
-# Stable-Baselines3's PPO steps: the gradient clipped at norm 0.5 and Adam's eps 1e-5 (the
-# trainer builds every algorithm's Adam with torch's 1e-8; `learn` sets this one's). SB3's PPO
-# with ours' former clip (1.0) or eps (1e-8) fell to ours' former level, each alone
-# (`results/speed/sb3_as_ours/`, docs/decisions.md).
-GRADIENT_CLIP_NORM = 0.5
-ADAM_EPS = 1e-5
+GRADIENT_CLIP_NORM = 1.0
 
 
 @dataclass(frozen=True)
@@ -181,8 +176,6 @@ class ClippedPPO(Algorithm):
 
     def learn(self, data: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
         """`ppo_epochs` passes over `data` in shuffled minibatches of `batch_size`."""
-        for group in optimizer.param_groups:
-            group["eps"] = ADAM_EPS
         config, losses = self.config, []
         for _ in range(config.algorithm.ppo_epochs):
             for index in torch.randperm(len(data)).split(config.batch_size):
