@@ -254,6 +254,25 @@ def test_baselines_run_on_the_env_config_of_the_learned_rows(study, profile, tmp
         assert trained.replace(**blind) in baseline_envs, job["label"]
 
 
+def test_the_joints_study_trains_six_and_seven_joints_twice_the_state_budget(tmp_path):
+    """Under quick, m = 6 and 7 (both learners) train 60,000 frames, every other m the state
+    budget's 30,000; the frames column and the table's header say which."""
+    from marl_arm.bench.report import _frames_text
+    from marl_arm.bench.studies._shared import STATE_QUICK_FRAMES
+
+    write_picks(tmp_path, {"dqn": {"lr": 1e-3}, "vdn": {"lr": 1e-3}})
+    trained = [j for j in plan_jobs("joints", "quick", 1, str(tmp_path)) if j["kind"] == "train"]
+    frames = {j["label"]: j["train"]["frames"] for j in trained}
+    long = {f"{algo} m={m}" for algo in ("dqn", "vdn") for m in (6, 7)}
+    assert {label for label, n in frames.items() if n == 2 * STATE_QUICK_FRAMES} == long
+    assert {n for label, n in frames.items() if label not in long} == {STATE_QUICK_FRAMES}
+    assert all(j["columns"]["frames"] == j["train"]["frames"] for j in trained)
+    meta = {"budget": {"train": {"frames": STATE_QUICK_FRAMES}},
+            "rows": {j["label"]: j["train"] for j in trained}}
+    assert _frames_text(meta) == ("30000 frames per run, 60000 for dqn m=6, vdn m=6, dqn m=7, "
+                                  "vdn m=7")
+
+
 def test_a_study_whose_rows_differ_on_an_undeclared_env_field_is_refused():
     rows = [RunSpec(f"delta {d}", {}, dict(algo="dqn", delta=d)) for d in (0.02, 0.03)]
     budget = Budget(seeds=1, final_episodes=1, baseline_episodes=1, train={})

@@ -111,6 +111,19 @@ def _commits(meta: dict) -> str:
             + ", ".join(f"`{commit}`" for commit in commits))
 
 
+def _frames_text(meta: dict) -> str:
+    """The frames per run the header names: the budget's, and the rows that declare others."""
+    frames = meta["budget"]["train"].get("frames")  # None: the rows set their own
+    if not frames:
+        return "each row's frames"
+    others: dict = {}
+    for label, train in meta.get("rows", {}).items():
+        if train.get("frames", frames) != frames:
+            others.setdefault(train["frames"], []).append(label)
+    return f"{frames} frames per run" + "".join(
+        f", {count} for {', '.join(labels)}" for count, labels in others.items())
+
+
 def regenerate(study_dir: str) -> dict:
     """Recompute the table, plots and marl-eval export of `study_dir` from its files."""
     meta_path = os.path.join(study_dir, META_NAME)
@@ -121,8 +134,7 @@ def regenerate(study_dir: str) -> dict:
     rows = read_runs(study_dir)
     study = get_study(meta["study"])
     table = build_table(study, rows)
-    frames = meta["budget"]["train"].get("frames")  # None: the rows set their own
-    budget = f"{frames} frames per run" if frames else "each row's frames"
+    budget = _frames_text(meta)
     header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
               f"{meta['seeds']}, {budget}), "
               f"{_commits(meta)}, {meta['utc']}, {meta['machine']['cpu']} "
