@@ -183,6 +183,7 @@ class Line:
             reached it; NaN where none did.
         reached: shape (points,), how many seeds reached it.
         seeds: shape (points,), how many seeds were run.
+        budget: shape (points,), the frames the rows' runs trained (the most of a row's).
     """
 
     x: np.ndarray
@@ -190,6 +191,7 @@ class Line:
     frames_to: np.ndarray
     reached: np.ndarray
     seeds: np.ndarray
+    budget: np.ndarray
 
 
 def lines(groups: list[RowGroup], x_column: str, series_column: str) -> dict[str, Line]:
@@ -209,8 +211,30 @@ def lines(groups: list[RowGroup], x_column: str, series_column: str) -> dict[str
                             success=np.array([g.success() for _, g in points]),
                             frames_to=np.array([median(c) for c in converged]),
                             reached=np.array([int(np.isfinite(c).sum()) for c in converged]),
-                            seeds=np.array([c.size for c in converged]))
+                            seeds=np.array([c.size for c in converged]),
+                            budget=np.array([max(r["frames"] for r in g.finals)
+                                             for _, g in points], dtype=float))
     return result
+
+
+def _draw_budget(axis, found: dict[str, Line], label: bool) -> float:
+    """The training budget on a frames-to-80% panel: a level where every row trained the same
+    frames, else a dotted step over x (the joints study trains its largest arms longer);
+    returns the largest budget."""
+    at = sorted({(x, b) for line in found.values() for x, b in zip(line.x, line.budget)})
+    budgets = {}
+    for x, budget in at:
+        budgets[x] = max(budget, budgets.get(x, 0.0))
+    top = max(budgets.values(), default=0.0)
+    style = dict(color="grey", linestyle=":", linewidth=1)
+    if len(set(budgets.values())) > 1:
+        axis.plot(list(budgets), list(budgets.values()), drawstyle="steps-mid", **style)
+    else:
+        axis.axhline(top, **style)
+    if label:
+        axis.text(0.01, next(iter(budgets.values()), top), "training budget",
+                  transform=axis.get_yaxis_transform(), fontsize=7, color="grey", va="top")
+    return top
 
 
 def _scripted(groups: list[RowGroup]) -> list[RowGroup]:
@@ -241,24 +265,20 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
         plt = _pyplot()
         figure, (by_success, by_frames) = plt.subplots(1, 2, figsize=(11, 4.4), sharex=True)
         found = lines(groups, x_column, series_column)
-        budget = max((r["frames"] for g in groups if g.kind == "learned" for r in g.finals),
-                     default=0)
         colours = plt.get_cmap("tab10")
         for k, (name, line) in enumerate(found.items()):
             colour = colours(k % 10)
             by_success.plot(line.x, line.success[:, 0], marker="o", color=colour, label=name)
             by_success.fill_between(line.x, line.success[:, 1], line.success[:, 2],
                                     color=colour, alpha=0.18, linewidth=0)
-            _draw_frames(by_frames, line, colour, budget * (1.05 + 0.05 * k))
+            _draw_frames(by_frames, line, colour, 1.05 + 0.05 * k)
         _draw_scripted(by_success, groups, x_column)
         _draw_targets(by_success, CONVERGED_LINE)
         by_success.set_ylim(-0.02, 1.02)
         by_success.set_ylabel("final held-out success rate")
         by_success.set_title("(a) success: IQM over seeds, 95% band", fontsize=9)
         by_success.legend(fontsize=7, loc="best")
-        by_frames.axhline(budget, color="grey", linestyle=":", linewidth=1)
-        by_frames.text(0.01, budget, "training budget", transform=by_frames.get_yaxis_transform(),
-                       fontsize=7, color="grey", va="top")
+        budget = _draw_budget(by_frames, found, label=True)
         by_frames.set_ylim(0, budget * (1.1 + 0.05 * len(found)))
         by_frames.set_ylabel(f"frames to {CONVERGED_SUCCESS:.0%} success")
         by_frames.set_title(f"(b) frames to {CONVERGED_SUCCESS:.0%}: median over the seeds that "
@@ -293,8 +313,6 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
         figure, axes = plt.subplots(
             2 * rows, columns, figsize=(3.3 * columns, 3.6 * rows), squeeze=False,
             gridspec_kw={"height_ratios": [2.2, 1] * rows})
-        budget = max((r["frames"] for g in groups if g.kind == "learned" for r in g.finals),
-                     default=0)
         stars = marked(groups) if marked else {}
         colours = plt.get_cmap("tab10")
         for k, facet in enumerate(facets):
@@ -310,7 +328,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
                                       color=colours(j), label=series)
                 above.fill_between(line.x, line.success[:, 1], line.success[:, 2],
                                    color=colours(j), alpha=0.18, linewidth=0)
-                _draw_frames(below, line, colours(j), budget * (1.05 + 0.1 * j))
+                _draw_frames(below, line, colours(j), 1.05 + 0.1 * j)
                 if stars.get(facet, (None, None))[1] == series and stars[facet][0] in line.x:
                     x = stars[facet][0]
                     y = line.success[list(line.x).index(x), 0]
@@ -321,7 +339,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
             above.set_ylim(-0.02, 1.02)
             above.set_title(str(facet), fontsize=10)
             above.legend(handles=handles, fontsize=7, loc="lower right")
-            below.axhline(budget, color="grey", linestyle=":", linewidth=1)
+            budget = _draw_budget(below, found, label=False)
             below.set_ylim(0, budget * (1.1 + 0.1 * len(found)))  # room for the crosses
             below.set_xlabel(x_label, fontsize=8)
             if k % columns == 0:
@@ -357,13 +375,14 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
     return draw
 
 
-def _draw_frames(axis, line: Line, colour, never_y: float) -> None:
+def _draw_frames(axis, line: Line, colour, above: float) -> None:
     """Panel (b) of `lines_against` for one line: the medians, each labelled "reached/seeds",
-    and a cross at height `never_y` (above the budget) for each x at which no seed converged."""
+    and a cross at `above` times that x's budget for each x at which no seed converged."""
     axis.plot(line.x, line.frames_to, marker="o", color=colour)
-    for x, frames, reached, seeds in zip(line.x, line.frames_to, line.reached, line.seeds):
+    for x, frames, reached, seeds, budget in zip(line.x, line.frames_to, line.reached,
+                                                 line.seeds, line.budget):
         if np.isnan(frames):
-            axis.plot(x, never_y, marker="x", color=colour, linestyle="none")
+            axis.plot(x, above * budget, marker="x", color=colour, linestyle="none")
         else:
             axis.annotate(f"{reached}/{seeds}", (x, frames), textcoords="offset points",
                           xytext=(4, 4), fontsize=7, color=colour)
