@@ -200,6 +200,13 @@ SB3_AS_OURS = {
 }
 
 
+# `--ours-as-sb3`: ours with one of its settings changed to SB3's, the converse probe; each is a
+# `TrainConfig` field of ours.
+OURS_AS_SB3 = {
+    "one-env": {"num_envs": 1},  # collect from one env, as SB3's DummyVecEnv of one does
+}
+
+
 def build_sb3(algo: str, seed: int, as_ours: tuple[str, ...] = ()):
     """(model, VecNormalize env) of SB3's `algo` at the settings of the module docstring, with
     PPO's settings named in `as_ours` (keys of `SB3_AS_OURS`) changed to ours."""
@@ -301,14 +308,18 @@ def run_sb3(algo: str, seed: int, frames: int, episodes: int,
 
 
 # -- ours ---------------------------------------------------------------------------------------
-def run_ours(algo: str, seed: int, frames: int, episodes: int, out: str) -> dict:
+def run_ours(algo: str, seed: int, frames: int, episodes: int, out: str,
+             as_sb3: tuple[str, ...] = ()) -> dict:
+    """Train and evaluate ours' `algo` at our defaults, with the settings named in `as_sb3`
+    (keys of `OURS_AS_SB3`) changed to SB3's."""
     from marl_arm.trainers import TrainConfig, Trainer
     from marl_arm.trainers.metrics import read_metrics
 
     torch.set_num_threads(1)  # the Trainer sets it too (torch_threads=1, the default)
+    changed = {field: value for name in as_sb3 for field, value in OURS_AS_SB3[name].items()}
     config = TrainConfig.from_options(algo=algo, frames=frames, seed=seed, eval_every=frames,
                                       eval_episodes=episodes, eval_seed=EVAL_SEED,
-                                      torch_threads=1, workers=1, out=out)
+                                      torch_threads=1, workers=1, out=out, **changed)
     start = time.perf_counter()
     trainer = Trainer(config)
     setup_s = time.perf_counter() - start
@@ -333,14 +344,14 @@ def run_ours(algo: str, seed: int, frames: int, episodes: int, out: str) -> dict
 
 # -- one run, in a process of its own -----------------------------------------------------------
 def run_one(algo: str, library: str, seed: int, frames: int, episodes: int,
-            as_ours: tuple[str, ...] = ()) -> dict:
+            as_ours: tuple[str, ...] = (), as_sb3: tuple[str, ...] = ()) -> dict:
     """Train and evaluate one run in this process; its row of the record."""
     load = os.getloadavg()
     if library == "sb3":
         row = run_sb3(algo, seed, frames, episodes, as_ours)
     else:
         with tempfile.TemporaryDirectory() as scratch:
-            row = run_ours(algo, seed, frames, episodes, os.path.join(scratch, "run"))
+            row = run_ours(algo, seed, frames, episodes, os.path.join(scratch, "run"), as_sb3)
     wall_s = row["setup_s"] + row["train_s"]
     return {"algo": algo, "library": library, "seed": seed, **row,
             "wall_s": wall_s, "fps": row["frames"] / wall_s,
@@ -354,7 +365,8 @@ def run_in_subprocess(algo: str, library: str, seed: int, args) -> dict:
         command = [sys.executable, os.path.abspath(__file__), "--one", algo, library, str(seed),
                    "--frames", str(args.frames), "--episodes", str(args.episodes),
                    "--row-out", path, *(["--sb3-as-ours", *args.sb3_as_ours]
-                                         if args.sb3_as_ours else [])]
+                                         if args.sb3_as_ours else []),
+                   *(["--ours-as-sb3", *args.ours_as_sb3] if args.ours_as_sb3 else [])]
         subprocess.run(command, check=True)
         with open(path) as stream:
             return json.load(stream)
@@ -415,7 +427,9 @@ def markdown(record: dict) -> str:
              f"stepped together, SB3 one). "
              f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`"
              + (f", except that SB3's PPO took ours for: {', '.join(record['sb3_as_ours'])} "
-                f"(`SB3_AS_OURS`). " if record.get("sb3_as_ours") else ". ") +
+                f"(`SB3_AS_OURS`)" if record.get("sb3_as_ours") else "")
+             + (f", except that ours took SB3's for: {', '.join(record['ours_as_sb3'])} "
+                f"(`OURS_AS_SB3`)" if record.get("ours_as_sb3") else "") + ". " +
              f"Held-out success on {record['episodes']} episodes seeded from 1,000,000 (the "
              f"same episodes for every row), deterministic actions, with its Wilson 95% "
              f"interval. Wall clock: set-up plus training, evaluations excluded. The load "
@@ -505,6 +519,9 @@ def main() -> None:
     parser.add_argument("--sb3-as-ours", nargs="+", choices=sorted(SB3_AS_OURS), default=[],
                         help="SB3's PPO with these settings changed to ours (write to another "
                              "--out)")
+    parser.add_argument("--ours-as-sb3", nargs="+", choices=sorted(OURS_AS_SB3), default=[],
+                        help="ours with these settings changed to SB3's (write to another "
+                             "--out)")
     parser.add_argument("--row-out", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.sb3_as_ours and "dqn" in ([args.one[0]] if args.one else args.algos):
@@ -521,7 +538,7 @@ def main() -> None:
     if args.one:
         algo, library, seed = args.one
         row = run_one(algo, library, int(seed), args.frames, args.episodes,
-                      tuple(args.sb3_as_ours))
+                      tuple(args.sb3_as_ours), tuple(args.ours_as_sb3))
         write_json_atomic(args.row_out, row)
         return
     load = [round(x, 2) for x in os.getloadavg()]
@@ -539,7 +556,7 @@ def main() -> None:
                       f"{row['final']['success_rate']:.2f}", flush=True)
     record = {"command": command, "note": args.note, "frames": args.frames,
               "episodes": args.episodes, "seeds": args.seeds, "loadavg_start": load,
-              "sb3_as_ours": args.sb3_as_ours,
+              "sb3_as_ours": args.sb3_as_ours, "ours_as_sb3": args.ours_as_sb3,
               "loadavg_end": [round(x, 2) for x in os.getloadavg()],
               "rows": rows, "summary": summarise(rows), "differences": DIFFERENCES,
               **origin}

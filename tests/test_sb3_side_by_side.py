@@ -77,3 +77,18 @@ def test_sb3_as_ours_changes_just_the_named_ppo_settings():
         default.policy.optimizer.defaults["eps"]
     assert (default.max_grad_norm, changed.max_grad_norm) == (0.5, 1.0)
     assert changed.policy.net_arch == default.policy.net_arch  # the rest stays SB3's setting
+
+
+def test_ours_as_sb3_trains_ours_with_just_the_named_settings_changed(tmp_path):
+    """`--ours-as-sb3 one-env`: ours' run collects from one env; the rest of its config is
+    ours' default (a short real run, its config.json read back)."""
+    import json
+
+    from marl_arm.trainers import TrainConfig
+
+    row = side.run_ours("ppo", 0, 200, 2, str(tmp_path / "run"), ("one-env",))
+    assert row["frames"] == 200
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    default = TrainConfig.from_options(algo="ppo").to_dict()
+    assert config["num_envs"] == 1 != default["num_envs"]
+    assert config["batch_size"] == default["batch_size"] and config["lr"] == default["lr"]
