@@ -405,6 +405,14 @@ def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(
 
     assert reason("dqn") is None
     assert reason() is None
+    from marl_arm.bench.freshness import passed_over_changes
+
+    meta = {"invocations": [{"git_commit": first}]}
+    dqn_rows = [{"label": "dqn", "kind": "final", "algo": "dqn"}]
+    assert passed_over_changes(meta, dqn_rows, str(tmp_path)) == [
+        (first, ["marl_arm/trainers/algorithms/__init__.py",
+                 "marl_arm/trainers/algorithms/clipped_ppo.py"])]  # for its table to name
+    assert passed_over_changes(meta, [{**dqn_rows[0], "algo": "ppo"}], str(tmp_path)) == []
     assert reason("dqn", "ppo").endswith(
         "differs from this checkout's in marl_arm/trainers/algorithms/clipped_ppo.py; rerun it "
         "to make it current")

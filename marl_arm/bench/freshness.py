@@ -99,17 +99,31 @@ def _commit_reason(meta: dict, root: str | None, modules: set[str] | None) -> st
     runs of the algorithm `modules` (`_bears_on`). Passed over, where the hashes alone decide:
     a commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the
     runs' hashes record (its commit's files are not what trained them)."""
-    commits = dict.fromkeys(invocation.get("git_commit") for invocation
-                            in meta.get("invocations", ()))  # each asked of git once
-    for commit in commits:
-        if not commit or commit.endswith("-dirty"):
-            continue
-        changed = [path for path in training_code_changes(commit, root) or ()
-                   if _bears_on(path, modules)]
-        if changed:
+    for commit, changed in _commit_changes(meta, root):
+        bearing = [path for path in changed if _bears_on(path, modules)]
+        if bearing:
             return (f"trained at commit {commit[:12]}, whose training code differs from this "
-                    f"checkout's in {', '.join(changed)}; rerun it to make it current")
+                    f"checkout's in {', '.join(bearing)}; rerun it to make it current")
     return None
+
+
+def passed_over_changes(meta: dict, rows: list[dict] | None,
+                        root: str | None = None) -> list[tuple[str, list[str]]]:
+    """(commit, changed files) of each invocation whose commit's training code differs from
+    the checkout's at `root` only in files the study's runs do not execute: what the commit
+    rule passed over, for the table to name."""
+    modules = _study_modules(rows)
+    return [(commit, changed) for commit, changed in _commit_changes(meta, root)
+            if changed and not any(_bears_on(path, modules) for path in changed)]
+
+
+def _commit_changes(meta: dict, root: str | None):
+    """Yields (commit, the `TRAINING_CODE` files it differs in from the checkout at `root`)
+    for each commit of `meta`'s invocations git can judge, each asked of git once."""
+    for commit in dict.fromkeys(invocation.get("git_commit")
+                                for invocation in meta.get("invocations", ())):
+        if commit and not commit.endswith("-dirty"):
+            yield commit, training_code_changes(commit, root) or []
 
 
 def training_code_changes(commit: str, root: str | None = None) -> list[str] | None:

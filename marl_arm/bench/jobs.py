@@ -130,7 +130,7 @@ def run_job(job: dict, wait: bool = True) -> dict:
     owner = claim(job["run_dir"], wait=wait)
     try:
         # checked under the claim: another invocation may have run it
-        if is_finished(job) and job.get("rerun_stale") and is_stale(job):
+        if job.get("rerun_stale") and is_stale(job):
             _retire(job)
         if is_finished(job):
             return read_result(job)

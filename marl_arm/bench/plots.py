@@ -221,18 +221,19 @@ def _draw_budget(axis, found: dict[str, Line], label: bool) -> float:
     """The training budget on a frames-to-80% panel: a level where every row trained the same
     frames, else a dotted step over x (the joints study trains its largest arms longer);
     returns the largest budget."""
-    at = sorted({(x, b) for line in found.values() for x, b in zip(line.x, line.budget)})
-    budgets = {}
-    for x, budget in at:
-        budgets[x] = max(budget, budgets.get(x, 0.0))
+    budgets: dict[float, float] = {}  # x -> the most frames a row there trained
+    for line in found.values():
+        for x, budget in zip(line.x, line.budget):
+            budgets[x] = max(budget, budgets.get(x, 0.0))
+    xs = sorted(budgets)
     top = max(budgets.values(), default=0.0)
     style = dict(color="grey", linestyle=":", linewidth=1)
     if len(set(budgets.values())) > 1:
-        axis.plot(list(budgets), list(budgets.values()), drawstyle="steps-mid", **style)
+        axis.plot(xs, [budgets[x] for x in xs], drawstyle="steps-mid", **style)
     else:
         axis.axhline(top, **style)
     if label:
-        axis.text(0.01, next(iter(budgets.values()), top), "training budget",
+        axis.text(0.01, budgets[xs[0]] if xs else top, "training budget",
                   transform=axis.get_yaxis_transform(), fontsize=7, color="grey", va="top")
     return top
 

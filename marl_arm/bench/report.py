@@ -10,7 +10,7 @@ import json
 import os
 
 from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
-from marl_arm.bench.freshness import stale_reason
+from marl_arm.bench.freshness import passed_over_changes, stale_reason
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
@@ -148,7 +148,11 @@ def regenerate(study_dir: str) -> dict:
         header += ("**Current** (as of this table's last redraw): every run was trained with "
                    "the current training code of its algorithm (the `code_hash` it records), "
                    "and every commit named above has this checkout's code in the training "
-                   "files its runs execute.\n\n")
+                   "files its runs execute.")
+        for commit, changed in passed_over_changes(meta, rows):
+            header += (f" Commit {commit[:12]}'s training code differs from this checkout's "
+                       f"in {', '.join(changed)} only, which none of its runs executes.")
+        header += "\n\n"
     unfinished = meta.get("unfinished_runs")
     if unfinished:
         header += ("**Not in this table**: " + "; ".join(
