@@ -191,13 +191,17 @@ class StepCounter:
 
 
 # -- Stable-Baselines3 --------------------------------------------------------------------------
-# `--sb3-as-ours`: SB3's PPO with one of its settings changed to ours, to find which difference
-# makes its success (`DIFFERENCES`); each is a keyword of SB3's `PPO` or of its policy.
-SB3_AS_OURS = {
+# `--sb3-as-ours`: SB3 with one of its settings changed to ours, to find which difference makes
+# its success (`DIFFERENCES`). PPO's are keywords of SB3's `PPO` or of its policy:
+SB3_PPO_AS_OURS = {
     "init": ("policy_kwargs", {"ortho_init": False}),  # PyTorch's default initialisation
     "adam-eps": ("policy_kwargs", {"optimizer_kwargs": {"eps": 1e-8}}),
     "grad-clip": ("max_grad_norm", 1.0),
 }
+# and, for DQN and PPO, ours' standardisation: `VecNormalize` frozen at the fixed statistics
+# ours computes for the run's seed (`state_statistics`), unclipped as ours is
+FIXED_STATS = "fixed-stats"
+SB3_AS_OURS = sorted([*SB3_PPO_AS_OURS, FIXED_STATS])
 
 
 # `--ours-as-sb3`: ours with one of its settings changed to SB3's, the converse probe; each is a
@@ -209,7 +213,7 @@ OURS_AS_SB3 = {
 
 def build_sb3(algo: str, seed: int, as_ours: tuple[str, ...] = ()):
     """(model, VecNormalize env) of SB3's `algo` at the settings of the module docstring, with
-    PPO's settings named in `as_ours` (keys of `SB3_AS_OURS`) changed to ours."""
+    the settings named in `as_ours` (`SB3_AS_OURS`) changed to ours."""
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
@@ -219,6 +223,8 @@ def build_sb3(algo: str, seed: int, as_ours: tuple[str, ...] = ()):
 
     venv = make_vec_env(ENV_IDS[algo], n_envs=1, seed=seed, env_kwargs=training_env_kwargs())
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
+    if FIXED_STATS in as_ours:
+        freeze_at_ours_statistics(venv, algo, seed)
     common = {"learning_rate": 3e-4, "gamma": 0.95, "seed": seed, "device": "cpu",
               "verbose": 0}
     if algo == "dqn":
@@ -230,12 +236,25 @@ def build_sb3(algo: str, seed: int, as_ours: tuple[str, ...] = ()):
     else:
         changes = {"policy_kwargs": {"net_arch": {"pi": [256, 256], "vf": [256, 256]},
                                      "activation_fn": nn.ReLU}}
-        for name in as_ours:
-            key, value = SB3_AS_OURS[name]
+        for name in set(as_ours) & set(SB3_PPO_AS_OURS):
+            key, value = SB3_PPO_AS_OURS[name]
             changes[key] = {**changes[key], **value} if isinstance(value, dict) else value
         model = PPO("MlpPolicy", venv, n_steps=200, batch_size=128, n_epochs=4,
                     gae_lambda=0.95, clip_range=0.2, ent_coef=0.01, **changes, **common)
     return model, venv
+
+
+def freeze_at_ours_statistics(normalizer, algo: str, seed: int) -> None:
+    """Set `normalizer` (a `VecNormalize`) to the fixed (mean, std) ours' `algo` standardises
+    with at `seed`, and stop it updating them; no clipping, as ours has none."""
+    from marl_arm.trainers import TrainConfig
+    from marl_arm.trainers.normalization import state_statistics
+
+    mean, std = state_statistics(TrainConfig.from_options(algo=algo, seed=seed))
+    normalizer.obs_rms.mean = mean.double().numpy()
+    normalizer.obs_rms.var = std.double().numpy() ** 2 - normalizer.epsilon
+    normalizer.clip_obs = float("inf")
+    normalizer.training = False
 
 
 class SB3Policy:
@@ -426,7 +445,7 @@ def markdown(record: dict) -> str:
              f"50-step episodes), {record['frames']:,} frames per run in one process (ours 4 envs "
              f"stepped together, SB3 one). "
              f"Settings of each side: the docstring of `benchmarks/sb3_side_by_side.py`"
-             + (f", except that SB3's PPO took ours for: {', '.join(record['sb3_as_ours'])} "
+             + (f", except that SB3 took ours for: {', '.join(record['sb3_as_ours'])} "
                 f"(`SB3_AS_OURS`)" if record.get("sb3_as_ours") else "")
              + (f", except that ours took SB3's for: {', '.join(record['ours_as_sb3'])} "
                 f"(`OURS_AS_SB3`)" if record.get("ours_as_sb3") else "") + ". " +
@@ -516,16 +535,18 @@ def main() -> None:
                              "list of differences (trains nothing)")
     parser.add_argument("--one", nargs=3, metavar=("ALGO", "LIBRARY", "SEED"),
                         help=argparse.SUPPRESS)
-    parser.add_argument("--sb3-as-ours", nargs="+", choices=sorted(SB3_AS_OURS), default=[],
-                        help="SB3's PPO with these settings changed to ours (write to another "
-                             "--out)")
+    parser.add_argument("--sb3-as-ours", nargs="+", choices=SB3_AS_OURS, default=[],
+                        help="SB3 with these settings changed to ours (write to another --out); "
+                             f"all but {FIXED_STATS} are PPO's")
     parser.add_argument("--ours-as-sb3", nargs="+", choices=sorted(OURS_AS_SB3), default=[],
                         help="ours with these settings changed to SB3's (write to another "
                              "--out)")
     parser.add_argument("--row-out", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.sb3_as_ours and "dqn" in ([args.one[0]] if args.one else args.algos):
-        parser.error("--sb3-as-ours changes PPO's settings only: pass --algos ppo")
+    ppo_only = sorted(set(args.sb3_as_ours) & set(SB3_PPO_AS_OURS))
+    if ppo_only and "dqn" in ([args.one[0]] if args.one else args.algos):
+        parser.error(f"--sb3-as-ours {' '.join(ppo_only)} changes PPO's settings only: pass "
+                     f"--algos ppo")
     if args.redraw:
         path = os.path.join(args.out, "sb3_side_by_side.json")
         with open(path) as stream:

@@ -79,6 +79,35 @@ def test_sb3_as_ours_changes_just_the_named_ppo_settings():
     assert changed.policy.net_arch == default.policy.net_arch  # the rest stays SB3's setting
 
 
+@pytest.mark.parametrize("algo", ["dqn", "ppo"])
+def test_sb3_with_ours_fixed_statistics_standardises_as_ours_and_never_updates(algo):
+    """`--sb3-as-ours fixed-stats`: SB3's observation is (state - mean) / std with ours' fixed
+    statistics for the seed, through training steps too."""
+    pytest.importorskip("stable_baselines3")
+    from marl_arm.trainers import TrainConfig
+    from marl_arm.trainers.normalization import state_statistics
+
+    model, venv = side.build_sb3(algo, seed=3, as_ours=(side.FIXED_STATS,))
+    try:
+        mean, std = state_statistics(TrainConfig.from_options(algo=algo, seed=3))
+        model.learn(total_timesteps=16)
+        state = venv.get_original_obs()
+        expected = (state - mean.double().numpy()) / std.double().numpy()
+        np.testing.assert_allclose(venv.normalize_obs(state), expected, rtol=1e-6)
+        np.testing.assert_allclose(venv.obs_rms.mean, mean.double().numpy())
+    finally:
+        venv.close()
+
+
+def test_ppo_only_settings_refuse_dqn_in_one_line(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["sb3_side_by_side.py", "--algos", "dqn", "ppo",
+                                      "--sb3-as-ours", "init", side.FIXED_STATS])
+    with pytest.raises(SystemExit) as stop:
+        side.main()
+    assert stop.value.code == 2
+    assert "--sb3-as-ours init changes PPO's settings only" in capsys.readouterr().err
+
+
 def test_ours_as_sb3_trains_ours_with_just_the_named_settings_changed(tmp_path):
     """`--ours-as-sb3 one-env`: ours' run collects from one env; the rest of its config is
     ours' default (a short real run, its config.json read back)."""
