@@ -46,42 +46,19 @@ class _FlattenBatch(nn.Module):
 
 
 class Standardize(nn.Module):
-    """(x - mean) / max(std, floor), over the last dimension of x (size D).
+    """(x - mean) / std with fixed statistics (buffers, so they travel with checkpoints)."""
 
-    The statistics start from a (mean, std) given as `count` observations and are running:
-    `update` folds in a batch of observations (Chan's parallel mean and variance), as
-    Stable-Baselines3's `VecNormalize` does at every step. They are buffers, so they travel
-    with checkpoints and with the weights sent to collector processes; `update` changes them in
-    place, which the loss modules' functional parameters share.
-    """
-
-    def __init__(self, mean: torch.Tensor, std: torch.Tensor, count: int = 1,
-                 floor: float = 1e-3):
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
         super().__init__()
-        std = torch.as_tensor(std, dtype=torch.float32)
-        self.floor = floor
-        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32).clone())
-        self.register_buffer("var", std.square())
-        self.register_buffer("count", torch.tensor(float(count)))
+        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32).clamp_min(1e-3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.var.sqrt().clamp_min(self.floor)
-
-    @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:
-        """Fold the observations `x`, shape (N, D), into the statistics."""
-        x = x.reshape(-1, self.mean.shape[-1]).to(self.mean.dtype)
-        n = x.shape[0]
-        batch_mean, batch_var = x.mean(0), x.var(0, unbiased=False)
-        delta, total = batch_mean - self.mean, self.count + n
-        squares = self.var * self.count + batch_var * n + delta.square() * self.count * n / total
-        self.mean.add_(delta * n / total)
-        self.var.copy_(squares / total)
-        self.count.copy_(total)
+        return (x - self.mean) / self.std
 
 
 def _mlp(in_features: int, hidden: int, input_stats) -> nn.Module:
-    layers = [Standardize(*input_stats, count=600, floor=0.05)] if input_stats is not None else []
+    layers = [Standardize(*input_stats)] if input_stats is not None else []
     return nn.Sequential(*layers, nn.Linear(in_features, hidden), nn.ReLU(),
                          nn.Linear(hidden, hidden), nn.ReLU())
 

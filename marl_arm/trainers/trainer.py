@@ -46,7 +46,6 @@ from marl_arm.trainers.config import TrainConfig
 from marl_arm.trainers.faces import LearnedPolicy
 from marl_arm.trainers.metrics import MetricsLog
 from marl_arm.trainers.normalization import state_statistics
-from marl_arm.models.encoders import Standardize
 
 
 def build_agent(config: TrainConfig) -> Algorithm:
@@ -153,21 +152,9 @@ class Trainer:
     def _learn(self, batch: TensorDictBase) -> dict:
         data = self.agent.process_batch(batch).reshape(-1)
         losses = self.agent.learn(data, self.optimizer)
-        self._update_statistics(data)
         self.counters["updates"] += len(losses)
         # None: no update yet (the buffer holds less than a batch), told apart from a NaN loss
         return {"loss": float(np.mean(losses)) if losses else None}
-
-    def _update_statistics(self, data: TensorDictBase) -> None:
-        """Fold the batch's observations into every running standardisation of the networks
-        that read them (after learning, so that PPO's update sees the statistics it acted
-        with)."""
-        observations = data.get(self.keys.observation)
-        networks = [self.agent.policy, *getattr(self.agent, "critics", [])]
-        for module in {id(m): m for net in networks for m in net.modules()
-                       if isinstance(m, Standardize)}.values():
-            if module.mean.shape[-1] == observations.shape[-1]:
-                module.update(observations)
 
     def evaluate(self, episodes: int | None = None) -> dict:
         """Evaluate the current policy (see `evaluate_agent`)."""

@@ -117,7 +117,6 @@ class ClippedPPO(Algorithm):
         self.collector_policy = self.policy
         self.value_key = prefix + ("state_value",)
         critic = self.make_critic(env, observation_statistics(state_stats, config))
-        self.critics = [critic]
         options = config.algorithm
         self.loss = ClipPPOLoss(self.policy, critic, clip_epsilon=options.clip_epsilon,
                                 entropy_coeff=options.entropy_coef, normalize_advantage=True,
