@@ -512,13 +512,18 @@ def test_git_keeps_a_studys_results_and_each_runs_result_only():
 
 
 def test_a_run_resumed_under_other_code_records_that_its_code_was_mixed(tmp_path):
+    """A run resumed from another code's checkpoint records both hashes; one that left no
+    checkpoint starts afresh under this code, whatever hash its first start wrote."""
     from marl_arm.bench.jobs import STARTED_WITH_NAME, run_job
     from marl_arm.provenance import code_hash
 
     fresh, resumed = [next(j for j in plan_jobs("replay", "smoke", 1, str(tmp_path / name))
                            if j["kind"] == "train") for name in ("fresh", "resumed")]
-    os.makedirs(resumed["run_dir"])
-    with open(os.path.join(resumed["run_dir"], STARTED_WITH_NAME), "w") as stream:
-        stream.write("0" * 64 + "\n")  # as if its first segment had run other code
+    for job in fresh, resumed:
+        os.makedirs(job["run_dir"])
+        with open(os.path.join(job["run_dir"], STARTED_WITH_NAME), "w") as stream:
+            stream.write("0" * 64 + "\n")  # as if its first start had run other code
+    # the resumed one's checkpoint, as that other code left it
+    Trainer(TrainConfig.from_options(**resumed["train"], out=resumed["run_dir"])).run()
     assert run_job(fresh)["code_hash"] == code_hash("dqn")
     assert run_job(resumed)["code_hash"] == f"mixed:{'0' * 12}+{code_hash('dqn')[:12]}"

@@ -183,10 +183,13 @@ def process_code_hash(algo: str | None) -> str:
 
 def _trained_with(job: dict) -> str:
     """The code hash a job's result records: this process's, or "mixed:..." when the run was
-    started under other code and resumed (its checkpoint came from that code)."""
+    started under other code and resumed (its checkpoint came from that code). A directory
+    without a checkpoint starts afresh, whatever hash an earlier start left in it."""
+    from marl_arm.trainers.checkpoint import has_checkpoint
+
     current = process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
     path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
-    if not os.path.exists(path):
+    if not os.path.exists(path) or not has_checkpoint(job["run_dir"]):
         from marl_arm.atomic import write_text_atomic
 
         write_text_atomic(path, current + "\n")
