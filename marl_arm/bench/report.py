@@ -151,7 +151,8 @@ def regenerate(study_dir: str) -> dict:
                    "files its runs execute.")
         for commit, changed in passed_over_changes(meta, rows):
             header += (f" Commit {commit[:12]}'s training code differs from this checkout's "
-                       f"in {', '.join(changed)} only, which none of its runs executes.")
+                       f"in {', '.join(changed)} only, which none of its runs executes: by a rule "
+                       f"that counts every training file, this table would be stale.")
         header += "\n\n"
     unfinished = meta.get("unfinished_runs")
     if unfinished:
