@@ -88,7 +88,7 @@ def test_proprio_standardisation_is_part_of_the_network():
     network = SingleNetwork("cnn", (32, 32, 3), 4, proprio_stats=PROPRIO_STATS)
     state = network.state_dict()
     assert torch.equal(state["head.standardize.mean"], PROPRIO_STATS[0])
-    assert torch.equal(state["head.standardize.std"], PROPRIO_STATS[1])
+    assert torch.equal(state["head.standardize.var"], PROPRIO_STATS[1].square())
 
 
 def test_spatial_softmax_finds_each_maps_peak():

@@ -4,6 +4,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from marl_arm.models.standardize import STATISTICS
 from marl_arm.trainers import TrainConfig
 from marl_arm.trainers.faces import GROUP, make_env
 from marl_arm.trainers.mixing_loss import DoubleQMixerLoss
@@ -36,9 +37,11 @@ def vdn_batch(tmp_path_factory):
     env.close()
     batch.set(("next", "terminated"), torch.zeros_like(batch.get(("next", "terminated"))))
     batch.get(("next", "terminated"))[3] = True
-    with torch.no_grad():  # targets that disagree with the online network
-        for target in agent.loss.target_local_value_network_params.values(True, True):
-            target.add_(0.5 * torch.randn_like(target))
+    with torch.no_grad():  # target weights that disagree with the online network's
+        targets = agent.loss.target_local_value_network_params
+        for key, target in targets.items(True, True):
+            if key[-1] not in STATISTICS:  # (the standardisation's are shared, see trainer)
+                target.add_(0.5 * torch.randn_like(target))
     return config, agent, batch
 
 

@@ -10,6 +10,8 @@ import torch
 import torchvision
 from torch import nn
 
+from marl_arm.models.standardize import Standardize
+
 ENCODERS = ("mlp", "cnn", "drq", "keypoints", "resnet18", "resnet34", "resnet50")
 IMAGE_ENCODERS = ENCODERS[1:]
 PRECISIONS = ("float32", "bfloat16")  # the arithmetic of an image encoder's body
@@ -43,18 +45,6 @@ class _FlattenBatch(nn.Module):
         with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bfloat16):
             features = self.body(x)
         return features.float().reshape(*batch, self.features)
-
-
-class Standardize(nn.Module):
-    """(x - mean) / std with fixed statistics (buffers, so they travel with checkpoints)."""
-
-    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
-        super().__init__()
-        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
-        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32).clamp_min(1e-3))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.std
 
 
 def _mlp(in_features: int, hidden: int, input_stats) -> nn.Module:

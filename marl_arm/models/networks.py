@@ -15,7 +15,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from marl_arm.models.encoders import Standardize, make_encoder
+from marl_arm.models.encoders import make_encoder
+from marl_arm.models.standardize import Standardize
 
 PROPRIO_HIDDEN = 256
 HEADS = ("linear", "mlp")  # the `head` option: `hidden_head=False` or True

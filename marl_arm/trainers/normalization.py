@@ -1,12 +1,8 @@
-"""Fixed statistics of the state observations, from a short seeded random rollout.
+"""The starting statistics of the state observations, from a short seeded random rollout.
 
-They standardise the MLP's inputs (see `marl_arm.models.encoders.Standardize`): without them the
-centimetre-scale object offsets that decide a grasp are tiny next to joint angles in radians.
-
-Each standard deviation is floored at `STD_FLOOR` (5 cm, or 0.05 rad): a random rollout barely
-moves the joints that are not agents (std 1e-4 rad) and stays near home, so the raw statistics
-turned a 0.04 rad sag of a held joint into an input of 190 standard deviations, and a trained
-policy's reach into 6-15 (measured on a DQN run that collapsed from 90% to 0% success).
+They start the running standardisation of the MLP's inputs (`marl_arm.models.standardize`):
+without one the centimetre-scale object offsets that decide a grasp are tiny next to joint
+angles in radians. Each standard deviation is floored at `STD_FLOOR` (`standardize` says why).
 """
 from __future__ import annotations
 
@@ -17,12 +13,12 @@ import torch
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.observations import proprio_indices
+from marl_arm.models.standardize import PRIOR_COUNT, STD_FLOOR
 
 if TYPE_CHECKING:
     from marl_arm.trainers.config import TrainConfig
 
-ROLLOUT_STEPS = 600
-STD_FLOOR = 0.05
+ROLLOUT_STEPS = PRIOR_COUNT  # the statistics then weigh as these observations
 
 
 def state_statistics(config: TrainConfig) -> tuple[torch.Tensor, torch.Tensor]:

@@ -22,12 +22,14 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.evaluation import evaluate_policy
 from marl_arm.locks import claim
+from marl_arm.models.standardize import STATISTICS, observing
 from marl_arm.trainers.algorithms import Algorithm
 from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.checkpoint import (
@@ -152,9 +154,20 @@ class Trainer:
     def _learn(self, batch: TensorDictBase) -> dict:
         data = self.agent.process_batch(batch).reshape(-1)
         losses = self.agent.learn(data, self.optimizer)
+        self._update_statistics(data)
         self.counters["updates"] += len(losses)
         # None: no update yet (the buffer holds less than a batch), told apart from a NaN loss
         return {"loss": float(np.mean(losses)) if losses else None}
+
+    def _update_statistics(self, data: TensorDictBase) -> None:
+        """Fold the batch's inputs into the networks' running standardisations, after learning
+        from it, so that PPO's update sees the statistics its batch was acted with."""
+        networks = self.agent.standardized_networks()
+        with observing(*networks), torch.no_grad(), \
+                set_exploration_type(ExplorationType.DETERMINISTIC):
+            for network in networks:
+                network(data.select(*network.in_keys, strict=False))
+        share_statistics_with_targets(self.agent.loss)
 
     def evaluate(self, episodes: int | None = None) -> dict:
         """Evaluate the current policy (see `evaluate_agent`)."""
@@ -264,6 +277,23 @@ class Trainer:
         self.counters = dict(payload["counters"])
         self.last_eval = payload.get("last_eval")
         set_rng_state(payload["rng"])
+
+
+def share_statistics_with_targets(loss) -> None:
+    """Copy the online networks' standardisation statistics into the loss's target networks
+    (`target_<name>_params` of TorchRL's losses), so that a target standardises a sampled
+    batch as the online network does, as Stable-Baselines3's DQN does. A target that kept the
+    statistics of its last copy collapsed 4 of 10 DQN seeds (`docs/decisions.md`)."""
+    for attribute in dir(loss):
+        if not (attribute.startswith("target_") and attribute.endswith("_params")):
+            continue
+        online = getattr(loss, attribute.removeprefix("target_"), None)
+        target = getattr(loss, attribute)
+        if online is None or target is None:
+            continue
+        for key in online.keys(True, True):
+            if key[-1] in STATISTICS and target.get(key) is not online.get(key):
+                target.get(key).copy_(online.get(key))
 
 
 def load_trained(run_dir: str):

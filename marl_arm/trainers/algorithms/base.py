@@ -5,7 +5,8 @@ algorithm's parts once (`Algorithm(config, env, state_stats)`), collects with
 `collector_policy`, hands every collected batch to `learn`, evaluates `policy`, and checkpoints
 `modules()` and `buffer`. An algorithm says what it is through class attributes (its face of the
 env, on- or off-policy, continuous actions, whether it reads `state()`) and owns the rest: its
-networks, loss, exploration, replay buffer and batch hooks.
+networks, loss, exploration, replay buffer and batch hooks; after learning from a batch the loop
+runs `standardized_networks()` over it, so that their input statistics follow the data.
 
 Adding one is one module defining an `AlgorithmConfig` subclass (only its own fields, each with
 `help`) and an `Algorithm` subclass, plus one entry in `marl_arm.trainers.algorithms.ALGORITHMS`.
@@ -86,6 +87,12 @@ class Algorithm:
     def after_batch(self, frames: int) -> dict:
         """Step schedules by the `frames` just collected; returns values to log."""
         return {}
+
+    def standardized_networks(self) -> list[torch.nn.Module]:
+        """The `TensorDictModule`s whose running standardisations follow the collected batches
+        (`marl_arm.models.standardize`); the trainer runs each over every batch it learnt
+        from. By default the policy."""
+        return [self.policy]
 
     def modules(self) -> dict[str, torch.nn.Module]:
         """Every module whose state a checkpoint keeps, by name."""

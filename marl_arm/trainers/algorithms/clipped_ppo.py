@@ -100,6 +100,7 @@ class ClippedPPO(Algorithm):
     `make_critic`.
 
     Attributes (besides `Algorithm`'s):
+        critic: the value `TensorDictModule` (`make_critic`).
         value_key: where the critic writes its value, `[*B, 1]` (or `[*B, m, 1]` per joint).
         state_stats: (mean, std) of `state()`, or None.
     """
@@ -116,9 +117,9 @@ class ClippedPPO(Algorithm):
         self.policy = self._make_actor(env, observation_statistics(state_stats, config))
         self.collector_policy = self.policy
         self.value_key = prefix + ("state_value",)
-        critic = self.make_critic(env, observation_statistics(state_stats, config))
+        self.critic = self.make_critic(env, observation_statistics(state_stats, config))
         options = config.algorithm
-        self.loss = ClipPPOLoss(self.policy, critic, clip_epsilon=options.clip_epsilon,
+        self.loss = ClipPPOLoss(self.policy, self.critic, clip_epsilon=options.clip_epsilon,
                                 entropy_coeff=options.entropy_coef, normalize_advantage=True,
                                 normalize_advantage_exclude_dims=(-2,) if joint else ())
         self.loss.set_keys(action=self.keys.action, reward=self.keys.reward,
@@ -129,6 +130,9 @@ class ClippedPPO(Algorithm):
                            if joint else "action_log_prob")
         self.loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma,
                                        lmbda=options.gae_lambda)
+
+    def standardized_networks(self) -> list[nn.Module]:
+        return [self.policy, self.critic]
 
     def agent_observation_shape(self, env: EnvBase) -> tuple[int, ...]:
         """One agent's observation shape (the whole observation on the single-agent faces)."""
