@@ -234,6 +234,19 @@ def test_two_collector_workers(tmp_path):
     assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
 
 
+def test_a_collector_starts_without_torchrl_future_warnings(tmp_path):
+    """The collector is told that no policy needs recurrent env transforms: TorchRL 0.14 warns
+    at every collector start when that is left unsaid (each worker process of a multi-process
+    collector gets the same arguments)."""
+    import warnings
+
+    config = tiny(tmp_path, algo="iql", frames=400, frames_per_batch=200)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        Trainer(config).run()
+    assert not [w for w in caught if "auto_register_policy_transforms" in str(w.message)]
+
+
 def test_state_standardisation_keeps_held_joints_and_far_reaches_in_range():
     """A held joint's 0.04 rad sag and a 10 cm reach beyond the random rollout are a few
     standard deviations at most, not hundreds (which made a trained DQN collapse)."""

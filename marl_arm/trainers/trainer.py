@@ -132,8 +132,11 @@ class Trainer:
     # -- pieces -------------------------------------------------------------------------
     def _make_collector(self):
         config, segment = self.config, self.counters["segments"]
+        # No policy here is recurrent, so the env needs no `InitTracker` or primer from it
+        # (left unset, TorchRL 0.14 warns at every collector start that 0.15 will add one).
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
-                  "policy_device": config.device, "storing_device": "cpu"}
+                  "policy_device": config.device, "storing_device": "cpu",
+                  "auto_register_policy_transforms": False}
         if config.workers == 1:
             # The envs live as long as the trainer and are reseeded at each segment: building
             # them loads their URDFs (about 0.1 s an env), and a reseeded env gives the
