@@ -57,6 +57,16 @@ def proprio_indices(num_objects: int) -> list[int]:
     return indices
 
 
+def object_offset_indices(num_objects: int) -> list[int]:
+    """Where `object_offsets` lies in `state()` (length 3 * num_objects)."""
+    start = 0
+    for name, size in state_fields(num_objects):
+        if name == "object_offsets":
+            return list(range(start, start + size))
+        start += size
+    raise AssertionError("state() has no object_offsets field")
+
+
 def agent_observations(state: np.ndarray, agents: list[str]) -> dict[str, np.ndarray]:
     """Each agent's state observation: `state` then its one-hot id, shape (state_size + m,)."""
     eye = np.eye(len(agents), dtype=np.float32)

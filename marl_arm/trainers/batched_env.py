@@ -9,7 +9,9 @@ algorithm reads it unchanged.
 Why not the wrappers in a `SerialEnv`: a collector then runs the policy once per env step at
 batch 1, and each wrapper step builds and checks a tensordict of its own; here the policy runs
 once for the whole batch and one tensordict is built per batch step (measured in
-`benchmarks/train_profile.py`). Env `i` behaves as a wrapper seeded `seeds[i]` would: seeding
+`benchmarks/train_profile.py`). With `with_state` the single and vector faces also carry
+`state()` under `"state"` (the joint face always does), for learners that read it in training.
+Env `i` behaves as a wrapper seeded `seeds[i]` would: seeding
 resets it with that seed, and every later reset continues its own generator, so a seeded
 collection gives the same episodes in any process. The PettingZoo wrapper's per-agent `info`
 entries are left out: no learner reads them.
@@ -65,13 +67,15 @@ class ArmGraspBatchEnv(EnvBase):
         face: `"single"`, `"vector"` or `"joint"`.
         env_config: the task of every env.
         seeds: env `i` is seeded `seeds[i]` (at construction; `set_seed` reseeds all of them).
+        with_state: the single and vector faces add `state()` under `"state"`, (k, S).
     """
 
-    def __init__(self, face: str, env_config: ArmGraspConfig, seeds: list[int]):
+    def __init__(self, face: str, env_config: ArmGraspConfig, seeds: list[int],
+                 with_state: bool = False):
         if not seeds:
             raise ValueError("seeds must hold at least one seed (one per env)")
         super().__init__(batch_size=torch.Size([len(seeds)]))
-        self.face = face
+        self.face, self.with_state = face, with_state
         kwargs = vars(env_config)
         if face == GROUP:
             self.envs = [ArmGraspEnv(**kwargs) for _ in seeds]
@@ -108,6 +112,8 @@ class ArmGraspBatchEnv(EnvBase):
                 key = "pixels" if env.config.sees_image else "observation"
                 observation = Composite({key: observation}, shape=(k,))
             self._observation_keys = list(observation.keys())
+            if self.with_state:
+                observation["state"] = _observation_spec(env.parallel_env.state_space, (k,))
             self.observation_spec = observation
             self.action_spec = Composite(action=self._action_leaf(env.action_space, (k,)),
                                          shape=(k,))
@@ -162,7 +168,7 @@ class ArmGraspBatchEnv(EnvBase):
             observations, _ = env.reset()
             return stack_observations([observations[a] for a in self.agents]), env.state()
         observation, _ = env.reset()
-        return observation
+        return (observation, env.parallel_env.state()) if self.with_state else observation
 
     def _step_one(self, env, action: np.ndarray):
         if self.face == GROUP:
@@ -173,6 +179,8 @@ class ArmGraspBatchEnv(EnvBase):
                     rewards[first], terminations[first], truncations[first])
         observation, reward, terminated, truncated, _ = env.step(
             action if action.ndim else int(action))
+        if self.with_state:
+            observation = (observation, env.parallel_env.state())
         return observation, reward, terminated, truncated
 
     def _output(self, observations: list, rewards, terminated, truncated) -> TensorDict:
@@ -191,10 +199,15 @@ class ArmGraspBatchEnv(EnvBase):
             out = {GROUP: TensorDict(group, batch_size=(k, m)),
                    "state": torch.from_numpy(np.stack([s for _, s in observations])), **flags}
         else:
-            stacked = _as_tensors(stack_observations(observations))
+            states = None
+            if self.with_state:
+                observations, states = zip(*observations)
+            stacked = _as_tensors(stack_observations(list(observations)))
             if not isinstance(stacked, dict):
                 stacked = {self._observation_keys[0]: stacked}
             out = {**stacked, **flags}
+            if states is not None:
+                out["state"] = torch.from_numpy(np.stack(states))
             if rewards is not None:
                 out["reward"] = torch.from_numpy(rewards).reshape(k, 1)
         return TensorDict(out, batch_size=(k,))

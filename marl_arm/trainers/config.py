@@ -99,6 +99,9 @@ class TrainConfig:
             raise ValueError(f"augment_pad shifts images: it needs obs_type 'pixels' or "
                              f"'pixels_proprio', not "
                              f"{self.env.obs_type!r} (use augment_pad 0)")
+        if getattr(self.algorithm, "object_probe", 0) and not self.env.sees_image:
+            raise ValueError(f"object_probe reads image features: it needs obs_type 'pixels' or "
+                             f"'pixels_proprio', not {self.env.obs_type!r} (use object_probe 0)")
         if self.model == "cnn" and self.env.image_size < CNN_MIN_IMAGE_SIZE:
             raise ValueError(f"image_size must be at least {CNN_MIN_IMAGE_SIZE} for the cnn "
                              f"(three strided convolutions), got {self.env.image_size}")

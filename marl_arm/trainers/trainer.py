@@ -58,7 +58,8 @@ def build_agent(config: TrainConfig) -> Algorithm:
     buffers of the networks, so checkpoints keep them.
     """
     algorithm_class = config.algorithm_class
-    env = ArmGraspBatchEnv(config.face, config.env, [training_seed(config, 0)])
+    env = ArmGraspBatchEnv(config.face, config.env, [training_seed(config, 0)],
+                           with_state=algorithm_class.collects_state(config))
     needs_stats = config.env.obs_type != "pixels" or algorithm_class.needs_state
     stats = state_statistics(config) if needs_stats else None
     agent = algorithm_class(config, env, stats)
@@ -132,6 +133,7 @@ class Trainer:
     # -- pieces -------------------------------------------------------------------------
     def _make_collector(self):
         config, segment = self.config, self.counters["segments"]
+        with_state = config.algorithm_class.collects_state(config)
         # No policy here is recurrent, so the env needs no `InitTracker` or primer from it
         # (left unset, TorchRL 0.14 warns at every collector start that 0.15 will add one).
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
@@ -143,12 +145,14 @@ class Trainer:
             # episodes a fresh one would (tests/test_batched_env.py).
             seeds = collector_env_seeds(config, segment, 0)
             if self._envs is None:
-                self._envs = ArmGraspBatchEnv(config.face, config.env, seeds)
+                self._envs = ArmGraspBatchEnv(config.face, config.env, seeds,
+                                              with_state=with_state)
             else:
                 self._envs.reseed(seeds)
             return Collector(self._envs, self.agent.collector_policy, **common)
         env_fns = [functools.partial(ArmGraspBatchEnv, config.face, config.env,
-                                     collector_env_seeds(config, segment, w))
+                                     collector_env_seeds(config, segment, w),
+                                     with_state=with_state)
                    for w in range(config.workers)]
         collector_class = MultiAsyncCollector if config.async_collection else MultiSyncCollector
         return collector_class(env_fns, self.agent.collector_policy, **common)

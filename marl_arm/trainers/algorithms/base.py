@@ -76,6 +76,12 @@ class Algorithm:
         self.config, self.state_stats = config, state_stats
         self.buffer: ReplayBuffer | None = None
 
+    @classmethod
+    def collects_state(cls, config: TrainConfig) -> bool:
+        """Whether the collected batches carry `state()` beside the observation (the joint
+        face's always do): for a learner that reads it in training, never in acting."""
+        return cls.needs_state
+
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
         """Prepare a collected batch, shape [workers, frames] or [frames], before learning."""
         return batch
