@@ -1,5 +1,5 @@
 """The object probe: an auxiliary loss that trains an image encoder to see where the object lies
-relative to the gripper (`marl_arm/models/object_probe.py`), in training only."""
+relative to the gripper (`marl_arm/trainers/object_probe.py`), in training only."""
 from __future__ import annotations
 
 import pytest
@@ -7,10 +7,10 @@ import torch
 from torchrl.envs.utils import check_env_specs
 
 from marl_arm.envs.observations import object_offset_indices, state_fields
-from marl_arm.models.object_probe import OFFSET_SCALE_M, FeatureTap, ObjectProbe
 from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.metrics import read_metrics
+from marl_arm.trainers.object_probe import OFFSET_SCALE_M, FeatureTap, ObjectProbe
 from marl_arm.trainers.trainer import evaluate_run
 from reference.cases import TINY, tiny_config
 
@@ -74,28 +74,48 @@ def _tiny(tmp_path, name: str, algo: str = "dqn", **changes):
     return tiny_config({**TINY, **PIXELS, "algo": algo, **changes}, str(tmp_path / name))
 
 
-@pytest.mark.parametrize("algo", ["dqn", "vdn"])
+@pytest.mark.parametrize("algo", ["dqn", "vdn", "ppo", "mappo"])
 def test_the_probe_trains_the_encoder_and_the_policy_acts_without_state(tmp_path, algo):
     probed = Trainer(_tiny(tmp_path, "probed", algo, object_probe=1.0))
     probed.run()
-    plain = Trainer(_tiny(tmp_path, "plain", algo))
-    plain.run()
     logged = [r["object_probe_cm"] for r in read_metrics(probed.config.out)
               if r["kind"] == "train" and "object_probe_cm" in r]
     assert logged and all(error > 0 for error in logged)
-    encoder = {k: v for k, v in probed.agent.loss.state_dict().items() if "encoder" in k}
-    unprobed = {k: v for k, v in plain.agent.loss.state_dict().items() if "encoder" in k}
-    assert encoder.keys() == unprobed.keys()
-    assert any(not torch.equal(encoder[k], unprobed[k]) for k in encoder)  # its gradient
     assert "object_probe.head.weight" in probed.agent.loss.state_dict()  # checkpointed
     assert evaluate_run(probed.config.out, 2)["episodes"] == 2  # the policy needs no state
+
+
+@pytest.mark.parametrize("algo", ["dqn", "ppo"])
+def test_the_probe_term_sends_its_gradient_into_the_image_encoder(tmp_path, algo):
+    """The term is computed from the features of the loss's own online pass: its gradient
+    reaches the encoder's first layer (the actor's, for PPO) and nothing of a critic."""
+    from marl_arm.models.encoders import image_encoders
+    from marl_arm.trainers.trainer import build_agent
+
+    config = _tiny(tmp_path, "grad", algo, object_probe=1.0)
+    agent = build_agent(config)
+    env = ArmGraspBatchEnv(config.face, config.env, [0, 1], with_state=True)
+    with torch.no_grad():  # as a collector acts
+        rollout = env.rollout(6, agent.collector_policy, break_when_any_done=False)
+    batch = agent.process_batch(rollout).reshape(-1)
+    agent.loss(batch)
+    agent.loss.zero_grad()
+    agent.probe(batch).backward()
+    (encoder,) = image_encoders(agent.policy)
+    first = next(encoder.parameters())
+    assert first.grad is not None and first.grad.abs().sum() > 0
+    assert agent.probe.probe.head.weight.grad.abs().sum() > 0
+    critic = getattr(agent, "critic", None)
+    if critic is not None:
+        assert all(p.grad is None or not p.grad.any() for p in critic.parameters())
 
 
 def test_the_probe_is_refused_without_an_image():
     with pytest.raises(ValueError, match="object_probe reads image features"):
         TrainConfig.from_options(algo="dqn", object_probe=1.0)
-    with pytest.raises(ValueError, match="object_probe must be >= 0"):
-        TrainConfig.from_options(algo="dqn", object_probe=-1.0, **PIXELS)
-    with pytest.raises(ValueError, match="needs share_params"):
+    for algo in ("dqn", "ppo"):
+        with pytest.raises(ValueError, match="object_probe must be >= 0"):
+            TrainConfig.from_options(algo=algo, object_probe=-1.0, **PIXELS)
+    with pytest.raises(ValueError, match="the network has 3: it needs share_params"):
         Trainer(tiny_config({**TINY, **PIXELS, "algo": "vdn", "object_probe": 1.0,
                              "share_params": False}, "/tmp/unused-probe-run"))

@@ -47,6 +47,11 @@ class _FlattenBatch(nn.Module):
         return features.float().reshape(*batch, self.features)
 
 
+def image_encoders(network: nn.Module) -> list[nn.Module]:
+    """The image encoders inside `network` (each maps (..., H, W, C) to (..., features))."""
+    return [m for m in network.modules() if isinstance(m, _FlattenBatch) and m.image]
+
+
 def _mlp(in_features: int, hidden: int, input_stats) -> nn.Module:
     layers = [Standardize(*input_stats)] if input_stats is not None else []
     return nn.Sequential(*layers, nn.Linear(in_features, hidden), nn.ReLU(),

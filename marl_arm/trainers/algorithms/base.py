@@ -79,8 +79,9 @@ class Algorithm:
     @classmethod
     def collects_state(cls, config: TrainConfig) -> bool:
         """Whether the collected batches carry `state()` beside the observation (the joint
-        face's always do): for a learner that reads it in training, never in acting."""
-        return cls.needs_state
+        face's always do): for a learner that reads it in training, never in acting (a
+        critic or mixer, `needs_state`, or the object probe, `trainers/object_probe.py`)."""
+        return cls.needs_state or getattr(config.algorithm, "object_probe", 0) > 0
 
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
         """Prepare a collected batch, shape [workers, frames] or [frames], before learning."""
@@ -116,6 +117,12 @@ def check_unit_interval(name: str, value, allow_zero: bool = False) -> None:
     if not (0.0 <= value <= 1.0) or (value == 0.0 and not allow_zero):
         interval = "[0, 1]" if allow_zero else "(0, 1]"
         raise ValueError(f"{name} must be in {interval}, got {value}")
+
+
+def check_non_negative(name: str, value) -> None:
+    """Refuse a number below 0 (or NaN), naming `name`."""
+    if not value >= 0:
+        raise ValueError(f"{name} must be >= 0, got {value}")
 
 
 def check_non_negative_int(name: str, value) -> None:

@@ -3,7 +3,8 @@
 TorchRL's `ClipPPOLoss` with GAE, computed over each whole collected batch before it is split
 into minibatches for `epochs` passes. The vector face's `MultiDiscrete` action is one
 categorical per joint (their log-probabilities summed); continuous actions use a `TanhNormal`.
-Members supply the critic (`make_critic`).
+Members supply the critic (`make_critic`). On images an `ObjectProbe` can train the actor's
+encoder beside the loss (`object_probe`).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
+    check_non_negative,
     check_non_negative_int,
     check_positive_int,
     check_unit_interval,
@@ -29,6 +31,7 @@ from marl_arm.trainers.algorithms.base import (
 from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
 from marl_arm.trainers.normalization import observation_statistics, proprio_statistics
+from marl_arm.trainers.object_probe import OBJECT_PROBE_HELP, object_probe_term
 
 GRADIENT_CLIP_NORM = 1.0
 
@@ -42,9 +45,11 @@ class PPOConfig(AlgorithmConfig):
     entropy_coef: float = option(0.01, "entropy bonus")
     gae_lambda: float = option(0.95, "GAE lambda")
     augment_pad: int = option(0, AUGMENT_PAD_HELP)
+    object_probe: float = option(0.0, OBJECT_PROBE_HELP)
 
     def __post_init__(self):
         check_positive_int("ppo_epochs", self.ppo_epochs)
+        check_non_negative("object_probe", self.object_probe)
         check_non_negative_int("augment_pad", self.augment_pad)
         check_unit_interval("clip_epsilon", self.clip_epsilon)
         check_unit_interval("entropy_coef", self.entropy_coef, allow_zero=True)
@@ -103,6 +108,7 @@ class ClippedPPO(Algorithm):
         critic: the value `TensorDictModule` (`make_critic`).
         value_key: where the critic writes its value, `[*B, 1]` (or `[*B, m, 1]` per joint).
         state_stats: (mean, std) of `state()`, or None.
+        probe: the `ObjectProbeTerm` on the actor's encoder (`object_probe`), or None.
     """
 
     on_policy = True
@@ -130,6 +136,7 @@ class ClippedPPO(Algorithm):
                            if joint else "action_log_prob")
         self.loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma,
                                        lmbda=options.gae_lambda)
+        self.probe = object_probe_term(self.loss, self.policy, config)
 
     def standardized_networks(self) -> list[nn.Module]:
         return [self.policy, self.critic]
@@ -194,8 +201,14 @@ class ClippedPPO(Algorithm):
                                        shared_image=self.face == "joint")
         losses = self.loss(minibatch)
         loss = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
+        if self.probe is not None:
+            loss = loss + self.probe(minibatch)
         optimizer.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.loss.parameters(), GRADIENT_CLIP_NORM)
         optimizer.step()
         return float(loss.detach())
+
+    def after_batch(self, frames: int) -> dict:
+        """The probe's error over the batch's updates, cm (nothing without the probe)."""
+        return self.probe.logged() if self.probe is not None else {}

@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-import numpy as np
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictSequential
@@ -26,10 +25,10 @@ from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import HardUpdate, SoftUpdate, ValueEstimators
 
 from marl_arm.envs.observations import PROPRIO_SIZE, state_size
-from marl_arm.models.object_probe import FeatureTap, ObjectProbe
 from marl_arm.trainers.algorithms.base import (
     Algorithm,
     AlgorithmConfig,
+    check_non_negative,
     check_non_negative_int,
     check_positive_int,
     check_unit_interval,
@@ -40,6 +39,7 @@ from marl_arm.trainers.augmentation import AUGMENT_PAD_HELP, shift_observations
 from marl_arm.trainers.faces import GROUP, EnvKeys
 from marl_arm.trainers.n_step import n_step_transitions, steps_key_beside
 from marl_arm.trainers.normalization import observation_statistics, proprio_statistics
+from marl_arm.trainers.object_probe import OBJECT_PROBE_HELP, object_probe_term
 
 GRADIENT_CLIP_NORM = 10.0
 REPLAY_DIR = "replay"  # a memmap buffer's files, inside the run directory
@@ -66,9 +66,7 @@ class QLearningConfig(AlgorithmConfig):
     n_steps: int = option(1, "rewards summed into each TD target (n-step returns, "
                              "bootstrapped with gamma**n)")
     augment_pad: int = option(0, AUGMENT_PAD_HELP)
-    object_probe: float = option(0.0, "weight of an auxiliary loss on images: predict the "
-                                      "object's offset from the gripper from the image "
-                                      "features (training only; the policy never reads it)")
+    object_probe: float = option(0.0, OBJECT_PROBE_HELP)
 
     def __post_init__(self):
         for name in ("buffer_size", "updates_per_batch", "n_steps"):
@@ -83,8 +81,7 @@ class QLearningConfig(AlgorithmConfig):
         check_unit_interval("eps_start", self.eps_start, allow_zero=True)
         check_unit_interval("eps_end", self.eps_end, allow_zero=True)
         check_unit_interval("eps_fraction", self.eps_fraction)
-        if not self.object_probe >= 0:
-            raise ValueError(f"object_probe must be >= 0, got {self.object_probe}")
+        check_non_negative("object_probe", self.object_probe)
 
 
 @dataclass(frozen=True)
@@ -102,16 +99,10 @@ class QLearning(Algorithm):
         exploration: the `EGreedyModule`, annealed by `after_batch`.
         target_updater: `HardUpdate` or `SoftUpdate` of the loss's target networks.
         action_value_key, chosen_value_key: where the Q-values and the chosen one are written.
-        probe, tap: the `ObjectProbe` (a submodule of the loss, so trained and checkpointed
-            with it) and the `FeatureTap` on the image encoder it reads; None without
-            `object_probe`.
+        probe: the `ObjectProbeTerm` of `object_probe`, or None.
     """
 
     on_policy = False
-
-    @classmethod
-    def collects_state(cls, config) -> bool:
-        return super().collects_state(config) or config.algorithm.object_probe > 0
 
     def __init__(self, config, env: EnvBase, state_stats: tuple | None):
         super().__init__(config, env, state_stats)
@@ -133,9 +124,7 @@ class QLearning(Algorithm):
             action_key=self.keys.action)
         self.collector_policy = TensorDictSequential(self.policy, self.exploration)
         self.loss = self.make_loss(env)
-        self.probe, self.tap = self._make_probe(q_network) if options.object_probe else (None,
-                                                                                        None)
-        self._probe_errors_cm: list[float] = []
+        self.probe = object_probe_term(self.loss, q_network, config)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
         # n-step transitions carry their length beside the reward; TD(0) then discounts the
         # bootstrap by gamma**length (a loss without the key, as with n_steps=1, uses gamma).
@@ -160,15 +149,6 @@ class QLearning(Algorithm):
         if self.face == "joint":
             obs_shape = obs_shape[1:]  # one agent's
         return face_network(config, self.face, obs_shape, n_actions, input_stats, proprio_stats)
-
-    def _make_probe(self, q_network: torch.nn.Module) -> tuple[ObjectProbe, FeatureTap]:
-        encoders = getattr(q_network, "encoders", None)
-        if encoders is not None and len(encoders) != 1:
-            raise ValueError("object_probe reads one image encoder: it needs share_params")
-        encoder = q_network.encoder if encoders is None else encoders[0]
-        probe = ObjectProbe(encoder.features, self.config.env.num_objects)
-        self.loss.add_module("object_probe", probe)
-        return probe, FeatureTap(encoder)
 
     @property
     def loss_function(self) -> str:
@@ -254,9 +234,7 @@ class QLearning(Algorithm):
                                        shared_image=self.face == "joint")
         loss = self.loss(minibatch)["loss"]
         if self.probe is not None:
-            probe_loss, error_cm = self.probe(self.tap.take(), minibatch.get("state"))
-            loss = loss + self.config.algorithm.object_probe * probe_loss
-            self._probe_errors_cm.append(float(error_cm))
+            loss = loss + self.probe(minibatch)
         optimizer.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.loss.parameters(), GRADIENT_CLIP_NORM)
@@ -268,11 +246,8 @@ class QLearning(Algorithm):
         """Anneal epsilon by the frames just collected; returns its value (and, with the
         probe, its RMS error over the batch's updates, cm)."""
         self.exploration.step(frames)
-        values = {"epsilon": float(self.exploration.eps)}
-        if self._probe_errors_cm:
-            values["object_probe_cm"] = float(np.mean(self._probe_errors_cm))
-            self._probe_errors_cm.clear()
-        return values
+        return {"epsilon": float(self.exploration.eps),
+                **(self.probe.logged() if self.probe is not None else {})}
 
     def modules(self) -> dict:
         return {"loss": self.loss, "exploration": self.exploration}
