@@ -5,11 +5,13 @@ One row per ingredient, each on top of the row before it, all at the same budget
 image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
-returns. Every row computes in float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x
+returns; the object probe (a training-only auxiliary loss that predicts the object's offset from
+the gripper from the image features, `trainers/object_probe.py`). Every row computes in float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x
 faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
 EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
 machines it resumes on. The policy that is evaluated sees the image (and, where the row says so,
-the proprioception); no row reads the object's pose.
+the proprioception); no row's policy reads the object's pose (the probe's row reads it in
+training only, and its label says so).
 """
 from __future__ import annotations
 
@@ -29,14 +31,16 @@ from marl_arm.bench.verdicts import Finding, verdict_note
 
 
 def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
-          n_steps: int = 1) -> RunSpec:
+          n_steps: int = 1, probe: float = 0.0) -> RunSpec:
     """One row: dqn with the small CNN on the image (and, with `proprio`, the arm's
-    proprioception), its head, camera, random shift in pixels and n-step
-    returns."""
+    proprioception), its head, camera, random shift in pixels, n-step returns and the object
+    probe's weight."""
     columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
-               "camera": camera, "shift": shift, "n_steps": n_steps}
+               "camera": camera, "shift": shift, "n_steps": n_steps, "object_probe": probe}
     train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
                  head=head, camera=camera, augment_pad=shift, n_steps=n_steps)
+    if probe:  # absent otherwise, so the earlier rows keep the configs their runs recorded
+        train["object_probe"] = probe
     return RunSpec(label, columns, train)
 
 
@@ -48,6 +52,8 @@ _ROWS = [  # each ingredient on top of the row before it
     _spec(TRAY, True, "mlp", "tray", 0),
     _spec(f"{TRAY}, shift 4", True, "mlp", "tray", 4),
     _spec(f"{TRAY}, shift 4, 3-step returns", True, "mlp", "tray", 4, n_steps=3),
+    _spec(f"{TRAY}, shift 4, 3-step returns, object probe in training", True, "mlp", "tray", 4,
+          n_steps=3, probe=1.0),
 ]
 
 
@@ -85,9 +91,12 @@ STUDY = Study(
         Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
         Finding("tray camera", TRAY, "image + proprioception"),
         Finding("random shift", f"{TRAY}, shift 4", TRAY),
-        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4")),),
+        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4"),
+        Finding("object probe", f"{TRAY}, shift 4, 3-step returns, object probe in training",
+                f"{TRAY}, shift 4, 3-step returns")),),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
              ("shift (px)", column("shift")), ("n-step", column("n_steps")),
+             ("object probe", column("object_probe")),
              SUCCESS,
              STEPS, TRAIN_MIN, FRAMES_PER_S, FRAMES_TO, SEEDS))
