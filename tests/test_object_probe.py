@@ -85,6 +85,14 @@ def test_the_probe_trains_the_encoder_and_the_policy_acts_without_state(tmp_path
     assert evaluate_run(probed.config.out, 2)["episodes"] == 2  # the policy needs no state
 
 
+def test_a_probed_run_collects_in_two_processes(tmp_path):
+    """The policy with the probe's hook on its encoder travels to collector processes."""
+    config = _tiny(tmp_path, "two", "dqn", object_probe=1.0, workers=2, frames=400,
+                   frames_per_batch=200)
+    Trainer(config).run()
+    assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
+
+
 @pytest.mark.parametrize("algo", ["dqn", "ppo"])
 def test_the_probe_term_sends_its_gradient_into_the_image_encoder(tmp_path, algo):
     """The term is computed from the features of the loss's own online pass: its gradient

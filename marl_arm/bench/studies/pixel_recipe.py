@@ -5,13 +5,14 @@ One row per ingredient, each on top of the row before it, all at the same budget
 image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
-returns; the object probe (a training-only auxiliary loss that predicts the object's offset from
-the gripper from the image features, `trainers/object_probe.py`). Every row computes in float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x
-faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
-EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
-machines it resumes on. The policy that is evaluated sees the image (and, where the row says so,
-the proprioception); no row's policy reads the object's pose (the probe's row reads it in
-training only, and its label says so).
+returns; the object probe (a training-only auxiliary loss that predicts the object's offset
+from the gripper from the image features, `trainers/object_probe.py`). Every row computes in
+float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x faster on a CPU with AMX but
+emulated, and several times slower, on one without (an AVX2-only EPYC here: decisions.md), so
+a study declared in bfloat16 would cost hours more on some of the machines it resumes on. The
+policy that is evaluated sees the image (and, where the row says so, the proprioception); no
+row's policy reads the object's pose (the probe's row reads it in training only, and its label
+says so).
 """
 from __future__ import annotations
 
