@@ -273,6 +273,28 @@ def test_the_joints_study_trains_six_and_seven_joints_twice_the_state_budget(tmp
                                   "vdn m=7")
 
 
+def test_the_pixel_studies_give_the_q_learners_minibatches_of_64_and_ppo_its_own(tmp_path):
+    """Under quick every pixel run of a Q-learner learns from minibatches of `Q_PIXEL_BATCH`
+    (the CNN update's cost), the PPO family's keep the default, and the state runs theirs."""
+    from marl_arm.bench.studies.pixel_recipe import Q_PIXEL_BATCH
+    from marl_arm.trainers import ALGORITHMS
+    from marl_arm.trainers.algorithms.q_learning import QLearning
+    from marl_arm.trainers.config import TrainConfig
+
+    write_picks(tmp_path, {"vdn": {"lr": 1e-3}})
+    default = TrainConfig().batch_size
+    batches = {}
+    for study in ("pixel-recipe", "pixels", "headline"):
+        for job in plan_jobs(study, "quick", 1, str(tmp_path)):
+            if job["kind"] == "train":
+                train = job["train"]
+                kind = ("state" if train.get("obs_type", "state") == "state" else
+                        "q" if issubclass(ALGORITHMS[train["algo"]], QLearning) else "ppo")
+                batches.setdefault(kind, set()).add(train.get("batch_size", default))
+    assert batches == {"q": {Q_PIXEL_BATCH}, "ppo": {default}, "state": {default}}
+    assert Q_PIXEL_BATCH != default
+
+
 def test_a_study_whose_rows_differ_on_an_undeclared_env_field_is_refused():
     rows = [RunSpec(f"delta {d}", {}, dict(algo="dqn", delta=d)) for d in (0.02, 0.03)]
     budget = Budget(seeds=1, final_episodes=1, baseline_episodes=1, train={})

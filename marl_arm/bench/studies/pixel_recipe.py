@@ -5,14 +5,14 @@ One row per ingredient, each on top of the row before it, all at the same budget
 image alone (the small CNN, its linear head, the default camera); a hidden layer in the head (the
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
-returns; the object probe (a training-only auxiliary loss that predicts the object's offset
-from the gripper from the image features, `trainers/object_probe.py`). Every row computes in
-float32: bfloat16 encoders (`--precision bfloat16`) are 1.6x faster on a CPU with AMX but
-emulated, and several times slower, on one without (an AVX2-only EPYC here: decisions.md), so
-a study declared in bfloat16 would cost hours more on some of the machines it resumes on. The
-policy that is evaluated sees the image (and, where the row says so, the proprioception); no
-row's policy reads the object's pose (the probe's row reads it in training only, and its label
-says so).
+returns; the object probe (a training-only auxiliary loss that predicts the object's offset from
+the gripper from the image features, `trainers/object_probe.py`). Every row learns from minibatches
+of 64 (`Q_PIXEL_BATCH`) and computes in float32: bfloat16 encoders (`--precision bfloat16`) are
+1.6x faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
+EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
+machines it resumes on. The policy that is evaluated sees the image (and, where the row says so,
+the proprioception); no row's policy reads the object's pose (the probe's row reads it in training
+only, and its label says so).
 """
 from __future__ import annotations
 
@@ -30,6 +30,12 @@ from marl_arm.bench.tables import (
 )
 from marl_arm.bench.verdicts import Finding, verdict_note
 
+# The Q-learners' minibatch on pixels: their CNN update is bound by arithmetic (29 of a frame's
+# 39 ms at 128), and at 64 dqn ended at 0.765 and 0.75 where 128 ended at 0.775 and 0.78 (the
+# headline's recipe on the training objects, seeds 0 and 1, 200 held-out episodes) in 0.49-0.63x
+# the wall clock, each run beside three other processes (docs/decisions.md).
+Q_PIXEL_BATCH = 64
+
 
 def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
           n_steps: int = 1, probe: float = 0.0) -> RunSpec:
@@ -39,7 +45,8 @@ def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
     columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
                "camera": camera, "shift": shift, "n_steps": n_steps, "object_probe": probe}
     train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
-                 head=head, camera=camera, augment_pad=shift, n_steps=n_steps)
+                 head=head, camera=camera, augment_pad=shift, n_steps=n_steps,
+                 batch_size=Q_PIXEL_BATCH)
     if probe:  # absent otherwise, so the earlier rows keep the configs their runs recorded
         train["object_probe"] = probe
     return RunSpec(label, columns, train)

@@ -2,12 +2,12 @@
 recipe, so that single, vectorized and joint-as-agent control are compared where the paper made
 its claims.
 
-Every row trains the recipe of the headline's pixel row (`headline.PIXEL_ROW`: the small CNN on
-the image and the arm's proprioception from the tray camera, a hidden-layer head, DrQ's random
-shift of 4 pixels) with 3-step returns where the learner has them (the Q-learners; the PPO
-learners have GAE instead); a row's critic or mixer reads `state()` where its algorithm does
-(MAPPO, QMIX), as in training only; the policies evaluated see the image and the
-proprioception.
+Every row trains the recipe of the headline's pixel row (`headline.PIXEL_ROW`: the small CNN on the
+image and the arm's proprioception from the tray camera, a hidden-layer head, DrQ's random shift of
+4 pixels) with 3-step returns where the learner has them (the Q-learners; the PPO learners have GAE
+instead) and minibatches of 64 for the Q-learners (the PPO learners keep their own); a row's critic
+or mixer reads `state()` where its algorithm does (MAPPO, QMIX), as in training only; the policies
+evaluated see the image and the proprioception.
 """
 from __future__ import annotations
 
@@ -36,11 +36,17 @@ RECIPE = {k: v for k, v in row_training(PIXEL_ROW).items() if k != "algo"}
 
 
 def _rows(profile: str) -> list[RunSpec]:
+    from marl_arm.trainers import ALGORITHMS
+    from marl_arm.trainers.algorithms.q_learning import QLearning
     from marl_arm.trainers.config import shared_options_for
 
     rows = []
     for algo in _ALGOS[profile]:
         train = {**shared_options_for(algo, RECIPE), "algo": algo}
+        if not issubclass(ALGORITHMS[algo], QLearning):
+            # the recipe's minibatch is the Q-learners' (their update cost); the PPO family's
+            # epochs cost the same per frame at any size, so it keeps its own
+            del train["batch_size"]
         rows.append(RunSpec(algo, {"scheme": scheme(algo), "model": train["model"],
                                    "n_steps": train.get("n_steps", "–")}, train))
     return rows
