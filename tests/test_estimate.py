@@ -8,27 +8,29 @@ from marl_arm.bench.estimate import measured_rates, plan_summary
 from marl_arm.cli import main as cli_main
 
 
-def _committed_study(out, rate_dqn: float) -> None:
-    """A study folder whose two dqn runs on state trained at `rate_dqn` and 2 * `rate_dqn`."""
+def _committed_study(out, configs: dict, rates: dict) -> None:
+    """A study folder whose row `label` (trained as `configs[label]`) ran one run at each of
+    `rates[label]`'s frames/s."""
     study = out / "done"
     study.mkdir(parents=True)
-    (study / "meta.json").write_text(json.dumps(
-        {"rows": {"dqn": {"algo": "dqn", "obs_type": "state", "model": "mlp"}}}))
-    rows = [{"kind": "final", "label": "dqn", "frames": 1000, "wall_s": 1000 / rate}
-            for rate in (rate_dqn, 2 * rate_dqn)]
+    (study / "meta.json").write_text(json.dumps({"rows": configs}))
+    rows = [{"kind": "final", "label": label, "frames": 1000, "wall_s": 1000 / rate}
+            for label, label_rates in rates.items() for rate in label_rates]
     (study / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
 
 
 def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, monkeypatch):
     monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
-    _committed_study(tmp_path, rate_dqn=100.0)
-    assert measured_rates(str(tmp_path)) == {("dqn", "state", "mlp", "float32"): (150.0, 2)}
-    jobs = plan_jobs("replay", "smoke", 1, str(tmp_path))  # 4 dqn rows of 200 frames
+    jobs = plan_jobs("replay", "smoke", 1, str(tmp_path))  # 4 dqn rows of 200 frames, batch 16
+    dqn = next(job["train"] for job in jobs if job["kind"] == "train")
+    _committed_study(tmp_path, {"dqn": dqn}, {"dqn": (100.0, 200.0)})
+    assert measured_rates(str(tmp_path)) == {
+        (("dqn", 16), ("state", "mlp", "float32")): (150.0, 2)}
     summary = plan_summary("replay", jobs, "smoke", str(tmp_path))
     assert summary.splitlines()[0].startswith("replay (smoke): 4 of 4 training runs to train "
                                               "(800 frames;")
-    assert "dqn, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured over 2 " \
-           "committed runs" in summary
+    assert ("dqn at batch 16, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured "
+            "over 2 committed runs") in summary
     jobs = plan_jobs("pixel-recipe", "smoke", 1, str(tmp_path))
     assert "no committed run measured its speed" in plan_summary("pixel-recipe", jobs, "smoke",
                                                                  str(tmp_path))
@@ -36,26 +38,27 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, mon
 
 def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(tmp_path,
                                                                               monkeypatch):
-    """mappo measured on state at 50 frames/s; dqn at 150 on state and 15 on pixels: mappo on
-    pixels is priced at 50 * 15 / 150 = 5 frames/s, and says how."""
+    """mappo measured on state at 50 frames/s; dqn at 150 on state and 15 on pixels, at the
+    pixels study's batches: mappo on pixels is priced at 50 * 15 / 150 = 5 frames/s, and says
+    how; dqn on pixels at a batch no committed run learnt from is not priced at another's."""
     monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
-    pixels = {"obs_type": "pixels_proprio", "model": "cnn"}
-    configs = {"dqn": {"algo": "dqn"}, "dqn pixels": {"algo": "dqn", **pixels},
-               "mappo": {"algo": "mappo"}}
-    rates = {"dqn": 150.0, "dqn pixels": 15.0, "mappo": 50.0}
-    study = tmp_path / "done"
-    study.mkdir()
-    (study / "meta.json").write_text(json.dumps({"rows": configs}))
-    (study / "runs.jsonl").write_text("".join(
-        json.dumps({"kind": "final", "label": label, "frames": 1000, "wall_s": 1000 / rate})
-        + "\n" for label, rate in rates.items()))
     jobs = plan_jobs("pixels", "smoke", 1, str(tmp_path))  # dqn and mappo, 200 frames each
+    pixels = {job["train"]["algo"]: job["train"] for job in jobs if job["kind"] == "train"}
+    state = {algo: {**train, "obs_type": "state", "model": "mlp"}
+             for algo, train in pixels.items()}
+    _committed_study(tmp_path, {"dqn": state["dqn"], "dqn pixels": pixels["dqn"],
+                                "mappo": state["mappo"]},
+                     {"dqn": (150.0,), "dqn pixels": (15.0,), "mappo": (50.0,)})
     summary = plan_summary("pixels", jobs, "smoke", str(tmp_path))
-    assert "dqn, pixels_proprio, cnn, float32: 1 runs, 200 frames; 15.0 frames/s measured" \
-        in summary
-    assert ("mappo, pixels_proprio, cnn, float32: 1 runs, 200 frames; 5.0 frames/s estimated "
-            "(mappo's state, mlp, float32 rate times dqn's ratio between the two settings)") \
-        in summary
+    assert "dqn at batch 64, pixels_proprio, cnn, float32: 1 runs, 200 frames; 15.0 frames/s " \
+        "measured" in summary
+    assert ("mappo at batch 4, pixels_proprio, cnn, float32: 1 runs, 200 frames; 5.0 frames/s "
+            "estimated (its state, mlp, float32 rate times dqn at batch 64's ratio between the "
+            "two settings)") in summary
+    pixels["dqn"]["batch_size"] = 32
+    summary = plan_summary("pixels", jobs, "smoke", str(tmp_path))
+    assert ("dqn at batch 32, pixels_proprio, cnn, float32: 1 runs, 200 frames; no committed run "
+            "measured its speed") in summary
 
 
 def test_bench_plan_trains_nothing(tmp_path, capsys):

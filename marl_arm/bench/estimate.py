@@ -2,13 +2,14 @@
 
 Runs that another study's finished runs already hold (`bench/reuse.py`: same config, training
 code and evaluation seeds) are counted apart: they are taken, not trained. The estimate
-divides each other unfinished run's frames by the training frames per second that
-committed runs of the same learner and observation measured (`<out>/*/runs.jsonl` with its
-`meta.json`, else the repository's `results/`: the final row's frames over its training wall
-clock; the median over runs), so it speaks for the machine those runs were trained on and
-leaves out the final evaluations. A learner not yet measured in a setting is estimated from
-its rate in another and the ratio of the two settings' rates for a learner measured in both;
-one with neither is named as such, not guessed.
+divides each other unfinished run's frames by the training frames per second that committed
+runs of the same learner (algorithm and minibatch size) in the same setting (observation,
+model, precision) measured (`<out>/*/runs.jsonl` with its `meta.json`, else the repository's
+`results/`: the final row's frames over its training wall clock; the median over runs), so it
+speaks for the machine those runs were trained on and leaves out the final evaluations. A
+learner not yet measured in a setting is estimated from its rate in another and the ratio of
+the two settings' rates for a learner measured in both; one with neither is named as such,
+not guessed.
 """
 from __future__ import annotations
 
@@ -23,13 +24,18 @@ from marl_arm.bench.jobs import needs_running, process_code_hash
 from marl_arm.bench.records import RUNS_NAME, read_runs
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
-REPORT_FIELDS = ("algo", "obs_type", "model", "precision")  # what a run's speed depends on most
+# What a run's speed depends on most: the learner at its minibatch size (on pixels the update's
+# arithmetic scales with it), and the setting (observation, model, precision) it trains in.
+LEARNER_FIELDS = ("algo", "batch_size")
+SETTING_FIELDS = ("obs_type", "model", "precision")
 
 
 def _key(train: dict) -> tuple:
-    """`REPORT_FIELDS` of a run's flat training options, a missing one at `TrainConfig`'s
-    default."""
-    return tuple(train.get(field, _training_defaults()[field]) for field in REPORT_FIELDS)
+    """(learner, setting): `LEARNER_FIELDS` and `SETTING_FIELDS` of a run's flat training
+    options, a missing one at `TrainConfig`'s default."""
+    defaults = _training_defaults()
+    return tuple(tuple(train.get(field, defaults[field]) for field in fields)
+                 for fields in (LEARNER_FIELDS, SETTING_FIELDS))
 
 
 @functools.cache
@@ -37,6 +43,18 @@ def _training_defaults() -> dict:
     from marl_arm.trainers import TrainConfig
 
     return TrainConfig().to_options()
+
+
+def _describe_learner(learner: tuple) -> str:
+    """"dqn at batch 64"."""
+    algo, batch_size = learner
+    return f"{algo} at batch {batch_size}"
+
+
+def _describe(key: tuple) -> str:
+    """`_key` as the plan prints it: "dqn at batch 64, pixels_proprio, cnn, float32"."""
+    learner, setting = key
+    return ", ".join((_describe_learner(learner), *map(str, setting)))
 
 
 def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
@@ -59,29 +77,30 @@ def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
 
 def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
     """Training frames/s for `key` and how it was found: measured, or, for a learner not yet
-    measured in this setting (observation, model, precision), its rate in a setting it was
-    measured in times the ratio of the two settings' rates for a learner measured in both
-    (the pair with the most runs behind it); (None, "") when neither exists."""
+    measured in this setting, its rate in a setting it was measured in times the ratio of the
+    two settings' rates for another learner measured in both (the pair with the most runs
+    behind it); (None, "") when neither exists. A learner is an algorithm at one batch size:
+    no rate is carried from one batch size to another."""
     if key in rates:
         rate, runs = rates[key]
         return rate, f"measured over {runs} committed runs"
-    algo, setting = key[0], key[1:]
-    references = sorted({measured[0] for measured in rates} - {algo})
+    learner, setting = key
+    references = sorted({measured[0] for measured in rates} - {learner})
     candidates = []
-    for (other_algo, *other_setting), (own_rate, own_runs) in rates.items():
-        if other_algo != algo:
+    for (other_learner, other_setting), (own_rate, own_runs) in rates.items():
+        if other_learner != learner:
             continue
         for reference in references:
-            there = rates.get((reference, *setting))
-            here = rates.get((reference, *other_setting))
+            there = rates.get((reference, setting))
+            here = rates.get((reference, other_setting))
             if there and here and here[0] > 0:
                 candidates.append((min(own_runs, there[1], here[1]),
                                    own_rate * there[0] / here[0], reference, other_setting))
     if not candidates:
         return None, ""
     _, rate, reference, other_setting = max(candidates, key=lambda c: c[0])
-    return rate, (f"estimated ({algo}'s {', '.join(map(str, other_setting))} rate times "
-                  f"{reference}'s ratio between the two settings)")
+    return rate, (f"estimated (its {', '.join(map(str, other_setting))} rate times "
+                  f"{_describe_learner(reference)}'s ratio between the two settings)")
 
 
 def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
@@ -107,7 +126,7 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
              + f", and {len(jobs) - len(trained)} baseline evaluations"]
     hours, unknown = 0.0, []
     for key, frames in groups.items():
-        name = ", ".join(str(value) for value in key)
+        name = _describe(key)
         rate, how = _rate(key, rates)
         if rate:
             hours += sum(frames) / rate / 3600
