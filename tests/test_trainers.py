@@ -223,8 +223,10 @@ def test_cli_train_then_eval(tmp_path, capsys):
     saved = json.load(open(os.path.join(out, "config.json")))
     assert saved["algo"] == "iql" and saved["env"]["max_cycles"] == 10
     assert saved["algorithm"]["share_params"] is True
+    torch.set_num_threads(2)  # torch's default on this machine: a thread per core
     cli_main(["eval", out, "--episodes", "3"])
     assert "over 3 episodes from seed 1000000" in capsys.readouterr().out
+    assert torch.get_num_threads() == saved["torch_threads"] == 1  # as the run trained
     assert evaluate_run(out, 2)["episodes"] == 2
 
 
