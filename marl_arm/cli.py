@@ -79,18 +79,20 @@ def _eval(args: argparse.Namespace) -> None:
 
 
 def _use_training_threads(run_dir: str) -> None:
-    """Give torch the intra-op threads the run trained with (`--torch-threads`, default 1), as
-    the run's own evaluations had them. Torch's own default, a thread per core, contends with any
-    other process: a pixel dqn's batch-1 forward took 97 ms a step where the same run's
-    evaluations in training took 2 (beside three other processes on 2 cores)."""
+    """Give torch the intra-op threads that the run in `run_dir` (or the run whose checkpoint file
+    it names) trained with (`--torch-threads`, default 1), as the run's own evaluations had them.
+    Torch's own default, a thread per core, contends with any other process: a pixel dqn's batch-1
+    forward took 97 ms a step where the same run's evaluations in training took 2 (beside three
+    other processes on 2 cores)."""
     import json
 
     import torch
 
     from marl_arm.trainers import TrainConfig
 
+    folder = run_dir if os.path.isdir(run_dir) else os.path.dirname(run_dir)  # or a checkpoint
     try:
-        with open(os.path.join(run_dir, "config.json")) as stream:
+        with open(os.path.join(folder, "config.json")) as stream:
             threads = json.load(stream).get("torch_threads", TrainConfig().torch_threads)
     except (OSError, ValueError, AttributeError):
         return  # evaluating the run then says what is wrong with its directory

@@ -227,6 +227,9 @@ def test_cli_train_then_eval(tmp_path, capsys):
     cli_main(["eval", out, "--episodes", "3"])
     assert "over 3 episodes from seed 1000000" in capsys.readouterr().out
     assert torch.get_num_threads() == saved["torch_threads"] == 1  # as the run trained
+    torch.set_num_threads(2)
+    cli_main(["eval", os.path.join(out, "checkpoint.pt"), "--episodes", "1"])  # a checkpoint file
+    assert torch.get_num_threads() == 1
     assert evaluate_run(out, 2)["episodes"] == 2
 
 
