@@ -72,32 +72,17 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _eval(args: argparse.Namespace) -> None:
-    from marl_arm.trainers.trainer import evaluate_run
-
-    _use_training_threads(args.run_dir)
-    print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
-
-
-def _use_training_threads(run_dir: str) -> None:
-    """Give torch the intra-op threads that the run in `run_dir` (or the run whose checkpoint file
-    it names) trained with (`--torch-threads`, default 1), as the run's own evaluations had them.
-    Torch's own default, a thread per core, contends with any other process: a pixel dqn's batch-1
-    forward took 97 ms a step where the same run's evaluations in training took 2 (beside three
-    other processes on 2 cores)."""
-    import json
-
     import torch
 
-    from marl_arm.trainers import TrainConfig
+    from marl_arm.trainers.trainer import evaluate_agent, load_trained
 
-    folder = run_dir if os.path.isdir(run_dir) else os.path.dirname(run_dir)  # or a checkpoint
-    try:
-        with open(os.path.join(folder, "config.json")) as stream:
-            threads = json.load(stream).get("torch_threads", TrainConfig().torch_threads)
-    except (OSError, ValueError, AttributeError):
-        return  # evaluating the run then says what is wrong with its directory
-    if isinstance(threads, int) and not isinstance(threads, bool) and threads > 0:
-        torch.set_num_threads(threads)
+    config, agent = load_trained(args.run_dir)
+    if config.torch_threads:
+        # as the run's own evaluations had it (default 1): torch's default, a thread per core,
+        # contends with any other process (a pixel dqn's batch-1 forward took 97 ms a step where
+        # the run's evaluations in training took 2, beside three other processes on 2 cores)
+        torch.set_num_threads(config.torch_threads)
+    print(_format_eval(evaluate_agent(agent, config, args.episodes)))
 
 
 def _bench(args: argparse.Namespace) -> None:
