@@ -15,7 +15,7 @@ from episode_endings import episode_endings, summary_lines  # noqa: E402
 def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path):
     config = tiny_config({**TINY, "algo": "dqn"}, str(tmp_path / "run"))
     Trainer(config).run()
-    endings = episode_endings(config.out, 6)
+    endings = episode_endings(config.out, 6, against_scripted=True)
     evaluation = evaluate_run(config.out, 6)
     assert [e["success"] for e in endings] == [bool(s) for s in evaluation["episode_successes"]]
     assert [e["steps"] for e in endings] == evaluation["episode_steps"]
@@ -24,6 +24,13 @@ def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path)
         # a success needs a grasp; a run that did not grasp ran to max_cycles
         assert ending["grasp_attempted"] or (not ending["success"]
                                              and ending["steps"] == config.env.max_cycles)
+        assert ending["height_cm"] > 0 and ending["object"]
+        assert isinstance(ending["scripted_success"], bool)
     lines = summary_lines(endings)
-    counts = [int(line.split("|")[2]) for line in lines[2:]]
+    blank = lines.index("")
+    counts = [int(line.split("|")[2]) for line in lines[2:blank]]
     assert sum(counts) == 6 and len(counts) == 3
+    heights = [int(line.split("|")[2]) for line in lines[blank + 3:blank + 6]]
+    assert sum(heights) == 6
+    failures = sum(not e["success"] for e in endings)
+    assert lines[-1].endswith(f"of the learner's {failures} failures on the same episodes.")
