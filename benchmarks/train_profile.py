@@ -3,7 +3,8 @@
     python benchmarks/train_profile.py --algos dqn ppo vdn mappo --frames 3000   # results/speed/
 
 Each algorithm trains `--frames` frames with the training defaults (state, cube, one collector
-in this process, the default update ratio) while timers wrap the real code at its seams:
+in this process, the default update ratio, or a Q-learner at each of `--ratios`: `12x256` is 12
+updates of 256 per collected batch) while timers wrap the real code at its seams:
 
 | part | what is timed |
 |---|---|
@@ -26,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import functools
+import itertools
 import json
 import os
 import subprocess
@@ -70,10 +72,31 @@ def patched(owner, name: str, replacement):
         setattr(owner, name, original)
 
 
+def parse_ratio(ratio: str) -> tuple[int, int]:
+    """"25x128" -> (25, 128): a Q-learner's updates per collected batch and minibatch size."""
+    try:
+        updates, batch = (int(part) for part in ratio.split("x"))
+    except ValueError:
+        raise ValueError(f"--ratios wants UPDATESxBATCH such as 25x128, got {ratio!r}") from None
+    if updates < 1 or batch < 1:
+        raise ValueError(f"--ratios wants positive numbers, got {ratio!r}")
+    return updates, batch
+
+
+def has_update_ratio(algo: str) -> bool:
+    """Whether `algo`'s config has `updates_per_batch` (the Q-learners; not the PPO family)."""
+    from marl_arm.trainers.algorithms import get_algorithm
+
+    fields = get_algorithm(algo).config_class.__dataclass_fields__
+    return "updates_per_batch" in fields
+
+
 def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str,
-            obs_type: str = "state", precision: str = "float32") -> dict:
+            obs_type: str = "state", precision: str = "float32",
+            ratio: str | None = None) -> dict:
     """Train `algo` for `frames` frames with the seams timed; the split in seconds. Imports the
-    `marl_arm` first on `sys.path` (this tree's, or a baseline's)."""
+    `marl_arm` first on `sys.path` (this tree's, or a baseline's). `ratio` ("25x128"): a
+    Q-learner's updates per batch and minibatch size, in place of its defaults."""
     import marl_arm.trainers.trainer as trainer_module
     from marl_arm.envs.arm_grasp import ArmGraspEnv
     from marl_arm.trainers import TrainConfig, Trainer
@@ -87,6 +110,8 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, ou
         options["precision"] = precision
     if num_envs is not None:
         options["num_envs"] = num_envs
+    if ratio is not None:
+        options["updates_per_batch"], options["batch_size"] = parse_ratio(ratio)
     config = TrainConfig.from_options(**options)
     with contextlib.ExitStack() as stack:
         for name in ("step", "reset"):
@@ -110,7 +135,7 @@ def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, ou
         total = time.perf_counter() - start
     timers.seconds["rest"] = total - sum(timers.seconds.values())
     return {"algo": algo, "num_envs": getattr(config, "num_envs", 1), "precision": precision,
-            "frames": trainer.counters["frames"],
+            "ratio": ratio, "frames": trainer.counters["frames"],
             "updates": trainer.counters["updates"], "total_s": round(total, 2),
             "seconds": {k: round(v, 3) for k, v in timers.seconds.items()}}
 
@@ -132,21 +157,23 @@ def markdown(record: dict) -> str:
              "default update ratio: "
              "25 updates of 128 per 200 frames, one every 8 frames, for the Q-learners; 4 "
              "epochs of 128-frame minibatches per 200 frames for PPO):", "",
-             "| code | algo | envs | precision | frames/s | " + " | ".join(PARTS)
-             + " | env share (no eval) | frames/s vs reference |",
-             "|---" * (len(PARTS) + 7) + "|"]
+             "| code | algo | envs | precision | updates x batch | frames/s | "
+             + " | ".join(PARTS) + " | env share (no eval) | frames/s vs reference |",
+             "|---" * (len(PARTS) + 8) + "|"]
     for row in record["rows"]:
         per_frame = [1000 * row["seconds"][p] / row["frames"] for p in PARTS]
         fps = row["frames"] / row["total_s"]
         before = _reference(row, record["rows"])
         ratio = f"{fps / (before['frames'] / before['total_s']):.2f}x" if before else ""
         lines.append(f"| {row['code']} | {row['algo']} | {row['num_envs']} | "
-                     f"{row.get('precision', 'float32')} | {fps:.1f} | "
+                     f"{row.get('precision', 'float32')} | {row.get('ratio') or 'default'} | "
+                     f"{fps:.1f} | "
                      + " | ".join(f"{v:.2f}" for v in per_frame)
                      + f" | {env_share(row):.0%} | {ratio} |")
     lines += ["", "frames/s vs reference: this code's row over the baseline tree's row of the "
-                  "same algorithm, or a bfloat16 row over the float32 row of the same algorithm "
-                  "and envs."]
+                  "same algorithm, a bfloat16 row over the float32 row of the same algorithm "
+                  "and envs, or a row at another update ratio over the first ratio's row of "
+                  "the same algorithm, envs and precision."]
     return "\n".join(lines) + "\n"
 
 
@@ -155,6 +182,11 @@ def _reference(row: dict, rows: list[dict]) -> dict | None:
     this code, the float32 row of its algorithm and envs for a bfloat16 one; None otherwise."""
     if row["code"] != "this":
         return None
+    ratios = [r.get("ratio") for r in rows if r["code"] == "this" and r["algo"] == row["algo"]]
+    if row.get("ratio") is not None and row["ratio"] != ratios[0]:
+        return next(r for r in rows if r["code"] == "this" and r["algo"] == row["algo"]
+                    and r["num_envs"] == row["num_envs"] and r.get("ratio") == ratios[0]
+                    and r.get("precision", "float32") == row.get("precision", "float32"))
     if row.get("precision", "float32") != "float32":
         return next((r for r in rows if r["code"] == "this" and r["algo"] == row["algo"]
                      and r["num_envs"] == row["num_envs"]
@@ -164,13 +196,15 @@ def _reference(row: dict, rows: list[dict]) -> dict | None:
 
 def _profile_in_a_process(code_root: str, algo: str, frames: int, torch_threads: int,
                           num_envs: int | None, obs_type: str,
-                          precision: str = "float32") -> dict:
+                          precision: str = "float32", ratio: str | None = None) -> dict:
     """`profile` in a fresh process importing the `marl_arm` of `code_root`."""
     command = [sys.executable, os.path.abspath(__file__), "--one", algo, "--frames", str(frames),
                "--torch-threads", str(torch_threads), "--code-root", code_root,
                "--obs-type", obs_type, "--precisions", precision]
     if num_envs is not None:
         command += ["--num-envs", str(num_envs)]
+    if ratio is not None:
+        command += ["--ratios", ratio]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode:
         raise RuntimeError(f"profiling {algo} on {code_root} failed:\n{result.stderr[-3000:]}")
@@ -197,6 +231,9 @@ def main() -> None:
                         default=["float32"],
                         help="the image encoder's precision option, each algorithm once per "
                              "value (pixels)")
+    parser.add_argument("--ratios", nargs="+", default=None,
+                        help="Q-learners' updates per batch x minibatch size (e.g. 25x128 "
+                             "12x256), each Q-learner once per value (default: its defaults)")
     parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="the runs' torch_threads option (0: torch's default)")
@@ -209,21 +246,28 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as scratch:
             row = profile(args.one, args.frames, args.torch_threads,
                           args.num_envs[0] if args.num_envs else None,
-                          os.path.join(scratch, "run"), args.obs_type, args.precisions[0])
+                          os.path.join(scratch, "run"), args.obs_type, args.precisions[0],
+                          args.ratios[0] if args.ratios else None)
         print(json.dumps({**row, "obs_type": args.obs_type}))
         return
     sys.path.insert(0, ROOT)
     from marl_arm.atomic import write_json_atomic, write_text_atomic
     from marl_arm.provenance import provenance
 
+    for ratio in args.ratios or []:
+        try:
+            parse_ratio(ratio)
+        except ValueError as error:
+            parser.error(str(error))
     rows = []
     for algo in args.algos:
-        for num_envs in args.num_envs or [None]:
-            for precision in args.precisions:
-                row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads,
-                                            num_envs, args.obs_type, precision)
-                rows.append({"code": "this", **row})
-                print(rows[-1], flush=True)
+        ratios = args.ratios if args.ratios and has_update_ratio(algo) else [None]
+        for num_envs, precision, ratio in itertools.product(args.num_envs or [None],
+                                                             args.precisions, ratios):
+            row = _profile_in_a_process(ROOT, algo, args.frames, args.torch_threads,
+                                        num_envs, args.obs_type, precision, ratio)
+            rows.append({"code": "this", **row})
+            print(rows[-1], flush=True)
         if args.baseline_tree:
             tree = os.path.abspath(args.baseline_tree)
             row = _profile_in_a_process(tree, algo, args.frames, args.torch_threads, None,
