@@ -101,14 +101,17 @@ def summary_lines(endings: list[dict]) -> list[str]:
 def height_lines(endings: list[dict]) -> list[str]:
     """Markdown: episodes and success by the object's height class."""
     scripted = all("scripted_success" in e for e in endings)
-    lines = ["| object height | episodes | success | " + ("scripted success |" if scripted else ""),
-             "|---|---|---|" + ("---|" if scripted else "")]
+    columns = ["object height", "episodes", "success"] + (["scripted success"] if scripted else [])
+    lines = ["| " + " | ".join(columns) + " |", "|---" * len(columns) + "|"]
     for low, high in HEIGHT_BINS_CM:
         group = [e for e in endings if low <= e["height_cm"] < high]
         label = f"{low:.0f}-{high:.0f} cm" if np.isfinite(high) else f">= {low:.0f} cm"
         rates = [f"{np.mean([e[k] for e in group]):.2f}" if group else "–"
                  for k in ("success",) + (("scripted_success",) if scripted else ())]
         lines.append(f"| {label} | {len(group)} | " + " | ".join(rates) + " |")
+    unread = sum(not np.isfinite(e["height_cm"]) for e in endings)
+    if unread:  # seen once, in one process of five on one checkpoint (decisions.md)
+        lines += ["", f"{unread} episodes' object heights were not finite: in no class above."]
     if scripted:
         failures = [e for e in endings if not e["success"]]
         lifted = sum(e["scripted_success"] for e in failures)

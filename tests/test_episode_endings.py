@@ -34,3 +34,11 @@ def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path)
     assert sum(heights) == 6
     failures = sum(not e["success"] for e in endings)
     assert lines[-1].endswith(f"of the learner's {failures} failures on the same episodes.")
+
+
+def test_an_unreadable_height_is_said_not_dropped():
+    ending = {"success": True, "grasp_attempted": True, "steps": 5, "start_cm": 9.0,
+              "last_cm": 1.0, "object": "blob000"}
+    lines = summary_lines([{**ending, "height_cm": 3.0}, {**ending, "height_cm": float("nan")}])
+    assert "1 episodes' object heights were not finite: in no class above." in lines
+    assert "| 0-5 cm | 1 | 1.00 |" in lines and "| object height | episodes | success |" in lines
