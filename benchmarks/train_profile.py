@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import functools
 import itertools
 import json
@@ -87,8 +88,8 @@ def has_update_ratio(algo: str) -> bool:
     """Whether `algo`'s config has `updates_per_batch` (the Q-learners; not the PPO family)."""
     from marl_arm.trainers.algorithms import get_algorithm
 
-    fields = get_algorithm(algo).config_class.__dataclass_fields__
-    return "updates_per_batch" in fields
+    return any(f.name == "updates_per_batch"
+               for f in dataclasses.fields(get_algorithm(algo).config_class))
 
 
 def profile(algo: str, frames: int, torch_threads: int, num_envs: int | None, out: str,
