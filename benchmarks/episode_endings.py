@@ -4,8 +4,11 @@ Runs the run's deterministic policy on `--episodes` episodes seeded from its eva
 sorts them by outcome, with each group's steps, the horizontal distance from the grasp point to
 the nearest object at the last observation before the episode ended (cm; the final action then
 moves the gripper once more, up to about 2 cm at this arm's reach, before the grasp starts),
-and that distance at the start. It tells a policy that cannot see where the object is (grasps far
-off) from one that does not dare (timeouts).
+that distance at the start, and the mean of that last offset (object minus grasp point) along
+the tray's x axis (from the arm's base toward the camera) and its y axis: a miss that is biased
+along x, the camera's line of sight, is one the image's perspective can explain. It tells a
+policy that cannot see where the object is (grasps far off) from one that does not dare
+(timeouts).
 
 It also sorts the episodes by the object's height (its bounding box at rest) and, with
 `--against-scripted`, runs the scripted controller, which reads the object's pose, on the same
@@ -29,10 +32,10 @@ from marl_arm.trainers.trainer import load_trained
 HEIGHT_BINS_CM = ((0.0, 5.0), (5.0, 10.0), (10.0, np.inf))
 
 
-def horizontal_distance_cm(env: ArmGraspEnv) -> float:
-    """Grasp point to the nearest object, in the tray's plane, cm."""
-    objects = env.scene.object_positions()[:, :2]
-    return 100 * float(np.linalg.norm(objects - env.scene.arm.grasp_point()[:2], axis=1).min())
+def nearest_offset_cm(env: ArmGraspEnv) -> np.ndarray:
+    """The nearest object minus the grasp point, in the tray's plane (x, y), cm, shape (2,)."""
+    offsets = env.scene.object_positions()[:, :2] - env.scene.arm.grasp_point()[:2]
+    return 100 * offsets[np.argmin(np.linalg.norm(offsets, axis=1))]
 
 
 def first_object(env: ArmGraspEnv) -> tuple[str, float]:
@@ -45,18 +48,21 @@ def first_object(env: ArmGraspEnv) -> tuple[str, float]:
 
 def run_episode(env: ArmGraspEnv, policy, seed: int) -> dict:
     """One episode of `policy` (anything with `act(env, observations)`): success,
-    grasp_attempted, steps, start_cm, last_cm, object, height_cm."""
+    grasp_attempted, steps, start_cm, last_cm, last_offset_cm ((x, y), `nearest_offset_cm` at
+    the last observation), object, height_cm."""
     observations, _ = env.reset(seed=seed)
     name, height_cm = first_object(env)
-    start_cm = last_cm = horizontal_distance_cm(env)
+    start_cm = float(np.linalg.norm(nearest_offset_cm(env)))
     steps = 0
     while env.agents:
-        last_cm = horizontal_distance_cm(env)
+        last_offset_cm = nearest_offset_cm(env)
         observations, _, _, _, infos = env.step(policy.act(env, observations))
         steps += 1
     info = infos[env.possible_agents[0]]
     return {"success": bool(info["is_success"]), "grasp_attempted": bool(info["grasp_attempted"]),
-            "steps": steps, "start_cm": start_cm, "last_cm": last_cm, "object": name,
+            "steps": steps, "start_cm": start_cm,
+            "last_cm": float(np.linalg.norm(last_offset_cm)),
+            "last_offset_cm": tuple(float(v) for v in last_offset_cm), "object": name,
             "height_cm": height_cm}
 
 
@@ -86,14 +92,17 @@ def summary_lines(endings: list[dict]) -> list[str]:
                                      if e["grasp_attempted"] and not e["success"]],
               "timed out": [e for e in endings if not e["grasp_attempted"]]}
     lines = ["| ending | episodes | steps (mean) | last distance cm (median, range) "
-             "| start distance cm (median) |", "|---|---|---|---|---|"]
+             "| last offset cm, x toward the camera, y (mean) | start distance cm (median) |",
+             "|---|---|---|---|---|---|"]
     for name, group in groups.items():
         if not group:
-            lines.append(f"| {name} | 0 | – | – | – |")
+            lines.append(f"| {name} | 0 | – | – | – | – |")
             continue
         last = np.array([e["last_cm"] for e in group])
+        dx, dy = np.mean([e["last_offset_cm"] for e in group], axis=0)
         lines.append(f"| {name} | {len(group)} | {np.mean([e['steps'] for e in group]):.1f} | "
                      f"{np.median(last):.1f} ({last.min():.1f}-{last.max():.1f}) | "
+                     f"{dx:+.1f}, {dy:+.1f} | "
                      f"{np.median([e['start_cm'] for e in group]):.1f} |")
     return lines + [""] + height_lines(endings)
 

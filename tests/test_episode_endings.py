@@ -1,8 +1,11 @@
 """`benchmarks/episode_endings.py` sorts a trained run's held-out episodes by how they ended."""
 from __future__ import annotations
 
+import math
 import os
 import sys
+
+import pytest
 
 from marl_arm.trainers import Trainer
 from marl_arm.trainers.trainer import evaluate_run
@@ -21,6 +24,7 @@ def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path)
     assert [e["steps"] for e in endings] == evaluation["episode_steps"]
     for ending in endings:
         assert ending["start_cm"] >= 0 and ending["last_cm"] >= 0
+        assert ending["last_cm"] == pytest.approx(math.hypot(*ending["last_offset_cm"]))
         # a success needs a grasp; a run that did not grasp ran to max_cycles
         assert ending["grasp_attempted"] or (not ending["success"]
                                              and ending["steps"] == config.env.max_cycles)
@@ -38,7 +42,8 @@ def test_every_episode_gets_one_ending_that_agrees_with_the_evaluation(tmp_path)
 
 def test_an_unreadable_height_is_said_not_dropped():
     ending = {"success": True, "grasp_attempted": True, "steps": 5, "start_cm": 9.0,
-              "last_cm": 1.0, "object": "blob000"}
+              "last_cm": 1.0, "last_offset_cm": (1.0, 0.0), "object": "blob000"}
     lines = summary_lines([{**ending, "height_cm": 3.0}, {**ending, "height_cm": float("nan")}])
     assert "1 episodes' object heights were not finite: in no class above." in lines
+    assert "| lifted | 2 | 5.0 | 1.0 (1.0-1.0) | +1.0, +0.0 | 9.0 |" in lines
     assert "| 0-5 cm | 1 | 1.00 |" in lines and "| object height | episodes | success |" in lines
