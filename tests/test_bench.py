@@ -650,6 +650,47 @@ def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_
     assert "**Current**" in (tmp_path / study / "table.md").read_text()
 
 
+def test_rerun_stale_retrains_a_stale_run_of_another_config_and_refuses_a_current_one(
+        smoke, tmp_path):
+    """A row whose configuration changed (the sweep it reads its picks from was rerun) over
+    a finished run of other code: `--rerun-stale` retrains it as the row now has it. A run of
+    today's code with another config is still refused: its result would be lost."""
+    from marl_arm.atomic import write_json_atomic
+    from marl_arm.bench.jobs import config_differences, read_result
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    jobs = [j for j in plan_jobs(study, "smoke", None, str(tmp_path)) if j["kind"] == "train"]
+    stale, current = jobs[0], jobs[1]
+    for job in (stale, current):  # as committed: the result alone, which holds the config
+        for name in set(os.listdir(job["run_dir"])) - {"result.json"}:
+            path = os.path.join(job["run_dir"], name)
+            if os.path.isdir(path):
+                shutil.rmtree(path)
+            else:
+                os.remove(path)
+    result_of_current = read_result(current)
+    result = read_result(stale)
+    changed = {**result, "config": {**result["config"], "lr": 0.5}}
+    write_json_atomic(os.path.join(stale["run_dir"], "result.json"),
+                      {**changed, "code_hash": "0" * 64})
+    assert config_differences(stale) == [f"lr: 0.5 there, {result['config']['lr']!r} here"]
+    argv = ["bench", study, "--profile", "smoke", "--out", str(tmp_path)]
+    with pytest.raises(SystemExit):
+        cli_main(argv)
+    cli_main([*argv, "--rerun-stale"])
+    assert config_differences(stale) == []
+    assert read_result(current) == result_of_current
+    assert read_result(stale)["code_hash"] == code_hash(stale["train"]["algo"])
+
+    write_json_atomic(os.path.join(current["run_dir"], "result.json"),
+                      {**result_of_current,
+                       "config": {**result_of_current["config"], "lr": 0.5}})
+    with pytest.raises(SystemExit):
+        cli_main([*argv, "--rerun-stale"])
+    assert read_result(current)["config"]["lr"] == 0.5
+
+
 def test_the_headline_evaluates_every_run_on_each_object_set(smoke):
     from marl_arm.bench.studies.headline import EVALUATIONS
 

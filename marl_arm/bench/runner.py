@@ -26,7 +26,13 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from marl_arm.bench.jobs import config_differences, is_finished, needs_running, run_job
+from marl_arm.bench.jobs import (
+    config_differences,
+    is_finished,
+    is_stale,
+    needs_running,
+    run_job,
+)
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
@@ -133,7 +139,7 @@ def _slug(text: str) -> str:
 def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     """Run every unfinished job of a study, then write its runs, table, plots and meta."""
     jobs = plan_jobs(study_name, options.profile, options.seeds, options.out, options.rows)
-    _refuse_changed_configs(jobs)
+    _refuse_changed_configs(jobs, options.rerun_stale)
     study_dir = os.path.join(options.out, study_name)
     os.makedirs(study_dir, exist_ok=True)
     pending = [{**job, "rerun_stale": True} if is_finished(job) else job
@@ -218,10 +224,14 @@ def _was_derived(job: dict) -> bool:
     return is_finished(job) and DERIVED_FROM in read_result(job)
 
 
-def _refuse_changed_configs(jobs: list[dict]) -> None:
+def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:
     """A `ValueError` when a job's directory was trained with another config than the study
-    now declares: its result (or checkpoint) would be reused under the wrong row."""
+    now declares: its result (or checkpoint) would be reused under the wrong row. Under
+    `rerun_stale` a finished stale run is not refused: it is retired and retrained as the row
+    now has it (a row whose configuration came from a sweep that has since been rerun)."""
     for job in jobs:
+        if rerun_stale and is_stale(job):
+            continue
         differences = config_differences(job)
         if differences:
             raise ValueError(f"{job['run_dir']} was trained with another config than row "
