@@ -6,6 +6,7 @@ import hashlib
 import importlib.metadata
 import os
 import platform
+import posixpath
 import subprocess
 
 PACKAGES = ("marl-arm", "pybullet", "numpy", "gymnasium", "pettingzoo", "torch", "torchrl",
@@ -119,12 +120,54 @@ def code_hash(algo: str | None = None) -> str:
     Read from the files themselves, so it needs no git and tells uncommitted code apart too.
     """
     root = REPO_ROOT
-    digest = hashlib.sha256()
-    for path in sorted(set(_training_files(root)) | set(_algorithm_files(root, algo))):
-        digest.update(os.path.relpath(path, root).encode() + b"\0")
+    files = {}
+    for path in set(_training_files(root)) | set(_algorithm_files(root, algo)):
         with open(path, "rb") as stream:
-            digest.update(stream.read() + b"\0")
+            files[os.path.relpath(path, root).replace(os.sep, "/")] = stream.read()
+    return _digest(files)
+
+
+def code_hash_at(commit: str, algo: str | None = None, root: str | None = None) -> str | None:
+    """`code_hash(algo)` of the training code `commit` holds, read from git without checking it
+    out (the files git tracks there; `algo`'s modules as the registry here names them), or
+    None where git cannot tell (no git, a commit the clone lacks)."""
+    root = root or REPO_ROOT
+    try:
+        listing = subprocess.run(["git", "ls-tree", "-r", "--name-only", commit, "--",
+                                  *TRAINING_CODE], cwd=root, capture_output=True, check=True)
+        paths = [path for path in listing.stdout.decode().splitlines()
+                 if _is_training_file(path) or path in algorithm_modules(algo)]
+        blobs = subprocess.run(["git", "cat-file", "--batch"], cwd=root, capture_output=True,
+                               check=True,
+                               input="".join(f"{commit}:{path}\n" for path in paths).encode())
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    files, out, at = {}, blobs.stdout, 0
+    for path in paths:  # each blob: "<sha> blob <size>\n", its bytes, "\n"
+        header_end = out.index(b"\n", at)
+        size = int(out[at:header_end].split()[2])
+        files[path] = out[header_end + 1:header_end + 1 + size]
+        at = header_end + 1 + size + 1
+    return _digest(files)
+
+
+def _digest(files: dict[str, bytes]) -> str:
+    """SHA-256 of `files` (repository-relative path, with "/", to contents), in sorted order."""
+    digest = hashlib.sha256()
+    for path in sorted(files):
+        digest.update(path.encode() + b"\0")
+        digest.update(files[path] + b"\0")
     return digest.hexdigest()
+
+
+def _is_training_file(path: str) -> bool:
+    """Whether the repository-relative `path` is a `.py` file of `TRAINING_CODE` outside the
+    algorithms' own modules (`base.py` is shared)."""
+    folder, name = posixpath.split(path)
+    return (path.endswith(".py")
+            and any(path == entry or path.startswith(entry + "/") for entry in TRAINING_CODE)
+            and (folder != ALGORITHMS_DIR.replace(os.sep, "/")
+                 or name in SHARED_ALGORITHM_FILES))
 
 
 def _training_files(root: str) -> list[str]:

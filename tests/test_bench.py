@@ -401,6 +401,51 @@ def test_a_study_trained_at_another_commits_training_code_or_a_dirty_one_is_stal
     assert reason(first + "-dirty") is None
 
 
+def test_an_invocation_none_of_whose_runs_stands_is_superseded(tmp_path):
+    """Retrained piecemeal, a study's earlier invocations at other training code drop out of
+    its header and of the commit rule once no run of the table carries their code's hash;
+    one that trained a standing run stays, and so does one git cannot judge."""
+    from marl_arm.bench.freshness import split_superseded
+    from marl_arm.bench.report import _commits
+    from marl_arm.provenance import code_hash_at
+
+    git = _new_git_repo(tmp_path)
+    (tmp_path / "marl_arm" / "sim").mkdir(parents=True)
+    (tmp_path / "marl_arm" / "sim" / "grasp.py").write_text("SUBSTEPS = 16\n")
+    git("add", "-A")
+    git("commit", "-qm", "first")
+    first = git("rev-parse", "HEAD")
+    (tmp_path / "marl_arm" / "sim" / "grasp.py").write_text("SUBSTEPS = 8\n")
+    git("commit", "-qam", "the grasp")
+    second = git("rev-parse", "HEAD")
+    hashes = {c: code_hash_at(c, None, str(tmp_path)) for c in (first, second)}
+    assert None not in hashes.values() and hashes[first] != hashes[second]
+    assert code_hash_at("0" * 40, None, str(tmp_path)) is None
+    invocations = [{"git_commit": c} for c in (first, second, first + "-dirty", "0" * 40, None)]
+
+    standing, superseded = split_superseded(invocations, [(None, hashes[second])] * 2,
+                                            str(tmp_path))
+    assert superseded == invocations[:1] and standing == invocations[1:]
+    standing, superseded = split_superseded(invocations, [(None, hashes[first]),
+                                                          (None, hashes[second])],
+                                            str(tmp_path))
+    assert superseded == [] and standing == invocations
+    meta = {"invocations": [{"git_commit": second}], "superseded_invocations": [{}, {}]}
+    assert _commits(meta) == (f"commit `{second}` (and 2 earlier invocations whose runs have "
+                              f"all been retrained since, in `meta.json`)")
+
+
+def test_code_hash_at_a_commit_is_the_hash_of_its_checkout():
+    from marl_arm.bench.freshness import training_code_changes
+    from marl_arm.provenance import code_hash_at, git_commit
+
+    commit = (git_commit() or "").removesuffix("-dirty")
+    if not commit or training_code_changes(commit) != []:
+        pytest.skip("needs a git checkout whose training code is its commit's")
+    for algo in (None, "dqn", "mappo"):
+        assert code_hash_at(commit, algo) == code_hash(algo)
+
+
 def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(tmp_path):
     """Between the commit a study ran at and the checkout, only the PPO family's module
     changed: a table of dqn rows (and one of baselines) is current by the commit rule, one with

@@ -29,6 +29,7 @@ from marl_arm.provenance import (
     TRAINING_CODE,
     algorithm_modules,
     code_hash,
+    code_hash_at,
 )
 
 _RESULT_KINDS = ("final", "baseline")
@@ -159,3 +160,26 @@ def study_staleness(study_dir: str) -> str | None:
         meta = json.load(stream)
     rows = read_runs(study_dir) if os.path.exists(os.path.join(study_dir, RUNS_NAME)) else None
     return stale_reason(meta, rows)
+
+
+def split_superseded(invocations: list[dict], runs: list[tuple[str | None, str | None]],
+                     root: str | None = None) -> tuple[list[dict], list[dict]]:
+    """(standing, superseded): `invocations` split by whether their commit's training code
+    trained any of the study's finished `runs`, each (algo, or None for a baseline; the code
+    hash it recorded). An invocation whose commit git cannot judge (none recorded, `-dirty`,
+    one the clone lacks) stands. A study retrained piecemeal across sessions (`--rerun-stale`)
+    so drops, from its header and from the commit rule, the invocations whose every run has
+    been retrained since: their commits no longer describe any number of the table."""
+    hashes = {(algo, trained) for algo, trained in runs}
+    algos = {algo for algo, _ in hashes}
+    standing, superseded = [], []
+    for invocation in invocations:
+        commit = invocation.get("git_commit")
+        if not commit or commit.endswith("-dirty"):
+            standing.append(invocation)
+            continue
+        at_commit = {algo: code_hash_at(commit, algo, root) for algo in algos}
+        judged = all(value is not None for value in at_commit.values())
+        trained_some = any((algo, at_commit[algo]) in hashes for algo in algos)
+        (standing if trained_some or not judged else superseded).append(invocation)
+    return standing, superseded

@@ -10,7 +10,7 @@ import json
 import os
 
 from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
-from marl_arm.bench.freshness import passed_over_changes, stale_reason
+from marl_arm.bench.freshness import passed_over_changes, split_superseded, stale_reason
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
@@ -38,8 +38,10 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
     # an invocation that ran every job of the table (the earlier runs were lost, or never
     # landed) leaves nothing of the earlier ones in it
     ran_everything = execution.get("jobs_run_this_invocation") == len(jobs)
-    history = ([] if ran_everything else _previous_invocations(
-        os.path.join(study_dir, META_NAME), profile, budget_record, rows)) + [invocation]
+    earlier, superseded = ([], []) if ran_everything else _previous_invocations(
+        os.path.join(study_dir, META_NAME), profile, budget_record, rows)
+    standing, retrained = split_superseded(earlier, _run_hashes(jobs))
+    history, superseded = standing + [invocation], superseded + retrained
     first = next((i for i in history if i["execution"].get("jobs_run_this_invocation", 1)),
                  invocation)
     meta = {"study": study_name, "title": study.title, "profile": profile, "command": command,
@@ -48,6 +50,7 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
             "budget": budget_record, "rows": rows,
             "jobs": len(jobs), "unfinished_runs": _unfinished_runs(jobs),
             "execution": execution, "invocations": history,
+            "superseded_invocations": superseded,
             **{k: first.get(k) for k in origin}}  # an older meta may lack a field (code_hash)
     write_json_atomic(os.path.join(study_dir, META_NAME), meta)
     regenerate(study_dir)
@@ -74,28 +77,37 @@ def _unfinished_runs(jobs: list[dict]) -> list[dict]:
 
 
 def _previous_invocations(meta_path: str, profile: str, budget: dict,
-                          rows: dict) -> list[dict]:
+                          rows: dict) -> tuple[list[dict], list[dict]]:
     """The invocations an earlier `meta.json` records, where they trained the same study: its
-    profile and budget, and the same config for every row both declare (at least one). A
-    study redeclared since (another budget, a row changed) starts its history anew: the
-    earlier runs are not in its table, and their commit is not its provenance."""
+    profile and budget, and the same config for every row both declare (at least one); and
+    those it records as superseded. A study redeclared since (another budget, a row changed)
+    starts its history anew: the earlier runs are not in its table, and their commit is not
+    its provenance."""
     if not os.path.exists(meta_path):
-        return []
+        return [], []
     with open(meta_path) as stream:
         meta = json.load(stream)
     if meta.get("profile") != profile:
-        return []
+        return [], []
     earlier_rows = meta.get("rows", {})
     shared = set(earlier_rows) & set(rows)
     if (json_safe(meta.get("budget")) != json_safe(budget) or not shared
             or any(json_safe(earlier_rows[label]) != json_safe(rows[label])
                    for label in shared)):
-        return []
+        return [], []
     if "invocations" in meta:
-        return meta["invocations"]
+        return meta["invocations"], meta.get("superseded_invocations", [])
     # a meta.json written before the history was kept describes one invocation at top level
     return [{key: meta[key] for key in ("command", "execution", "machine", "versions",
-                                        "git_commit", "utc") if key in meta}]
+                                        "git_commit", "utc") if key in meta}], []
+
+
+def _run_hashes(jobs: list[dict]) -> list[tuple[str | None, str | None]]:
+    """(algo, or None for a baseline; the code hash its result recorded) of each finished job."""
+    from marl_arm.bench.jobs import is_finished, read_result
+
+    return [(job["train"]["algo"] if job["kind"] == "train" else None,
+             read_result(job).get("code_hash")) for job in jobs if is_finished(job)]
 
 
 def _commits(meta: dict) -> str:
@@ -105,10 +117,13 @@ def _commits(meta: dict) -> str:
     commits = list(dict.fromkeys(invocation["git_commit"] for invocation
                                  in meta.get("invocations", ()) if invocation.get("git_commit")))
     commits = commits or [meta.get("git_commit")]
+    superseded = len(meta.get("superseded_invocations", ()))
+    retrained_note = (f" (and {superseded} earlier invocations whose runs have all been "
+                      f"retrained since, in `meta.json`)" if superseded else "")
     if len(commits) == 1:
-        return f"commit `{commits[0]}`"
+        return f"commit `{commits[0]}`{retrained_note}"
     return (f"{len(meta['invocations'])} invocations at commits "
-            + ", ".join(f"`{commit}`" for commit in commits))
+            + ", ".join(f"`{commit}`" for commit in commits) + retrained_note)
 
 
 def _frames_text(meta: dict) -> str:
