@@ -171,16 +171,15 @@ def _is_training_file(path: str) -> bool:
 
 
 def _training_files(root: str) -> list[str]:
-    """`TRAINING_CODE`'s `.py` files but the algorithms' own modules."""
-    algorithms = os.path.join(root, ALGORITHMS_DIR)
+    """`TRAINING_CODE`'s `.py` files under `root` but the algorithms' own modules
+    (`_is_training_file`), absolute paths."""
     files = []
     for entry in TRAINING_CODE:
         path = os.path.join(root, entry)
-        if os.path.isfile(path):
-            files.append(path)
-        for folder, _, names in os.walk(path):
-            files += [os.path.join(folder, name) for name in names if name.endswith(".py")
-                      and (folder != algorithms or name in SHARED_ALGORITHM_FILES)]
+        found = [path] if os.path.isfile(path) else [
+            os.path.join(folder, name) for folder, _, names in os.walk(path) for name in names]
+        files += [f for f in found
+                  if _is_training_file(os.path.relpath(f, root).replace(os.sep, "/"))]
     return files
 
 
