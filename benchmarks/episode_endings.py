@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-import torch
 
 from baselines.policies import ScriptedIKPolicy
 from marl_arm.envs.arm_grasp import ArmGraspEnv
@@ -70,8 +69,6 @@ def episode_endings(run_dir: str, episodes: int, against_scripted: bool = False)
     """One dict per episode (`run_episode`'s keys; with `against_scripted`, also
     `scripted_success`: whether the scripted controller lifts the object of the same seed)."""
     config, agent = load_trained(run_dir)
-    if config.torch_threads:  # as `marl-arm eval` does (0: torch's default, a thread per core)
-        torch.set_num_threads(config.torch_threads)
     env = ArmGraspEnv(**vars(config.env))
     policy = LearnedPolicy(agent.policy, agent.keys, config.face)
     endings = []

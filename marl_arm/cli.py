@@ -72,17 +72,9 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _eval(args: argparse.Namespace) -> None:
-    import torch
+    from marl_arm.trainers.trainer import evaluate_run
 
-    from marl_arm.trainers.trainer import evaluate_agent, load_trained
-
-    config, agent = load_trained(args.run_dir)
-    if config.torch_threads:
-        # as the run's own evaluations had it (default 1): torch's default, a thread per core,
-        # contends with any other process (a pixel dqn's batch-1 forward took 97 ms a step where
-        # the run's evaluations in training took 2, beside three other processes on 2 cores)
-        torch.set_num_threads(config.torch_threads)
-    print(_format_eval(evaluate_agent(agent, config, args.episodes)))
+    print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
 
 
 def _bench(args: argparse.Namespace) -> None:

@@ -29,7 +29,7 @@ from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.evaluation import evaluate_policy
 from marl_arm.locks import claim
-from marl_arm.models.standardize import STATISTICS, observing
+from marl_arm.models.standardize import STATISTICS, Standardize, observing
 from marl_arm.trainers.algorithms import Algorithm
 from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.checkpoint import (
@@ -101,12 +101,7 @@ class Trainer:
             self._claim.release()
             raise ValueError(f"{config.out} already holds a run; pass resume=True (--resume) "
                              f"to continue it, or choose another out directory")
-        if config.torch_threads:
-            # One thread by default: batch-1 acting and small updates gain nothing from more on
-            # a CPU, a second process on the other core makes two threads contend (measured:
-            # PPO's forward 0.27 ms with one, 2.0 ms with two, `benchmarks/train_profile.py`),
-            # and a fixed count keeps a seeded run the same on machines with other core counts.
-            torch.set_num_threads(config.torch_threads)
+        use_torch_threads(config)
         _seed_everything(config.seed)
         self.agent = build_agent(config)
         # fused: one kernel for every parameter, 0.11 ms a step of the MLP's instead of 0.29 at
@@ -169,7 +164,11 @@ class Trainer:
     def _update_statistics(self, data: TensorDictBase) -> None:
         """Fold the batch's inputs into the networks' running standardisations, after learning
         from it, so that PPO's update sees the statistics its batch was acted with."""
-        networks = self.agent.standardized_networks()
+        # a network without a running standardisation (image-only) has nothing to fold in
+        networks = [network for network in self.agent.standardized_networks()
+                    if any(isinstance(m, Standardize) for m in network.modules())]
+        if not networks:
+            return
         with observing(*networks), torch.no_grad(), \
                 set_exploration_type(ExplorationType.DETERMINISTIC):
             for network in networks:
@@ -303,8 +302,22 @@ def share_statistics_with_targets(loss) -> None:
                 target.get(key).copy_(online.get(key))
 
 
+def use_torch_threads(config: TrainConfig) -> None:
+    """Run torch at `config.torch_threads` (0: torch's default, a thread per core).
+
+    One thread by default: batch-1 acting and small updates gain nothing from more on a CPU, a
+    second process on the other core makes two threads contend (measured: PPO's forward 0.27 ms
+    with one, 2.0 ms with two, `benchmarks/train_profile.py`; a pixel dqn's evaluation 97 ms a
+    step at torch's default beside three other processes, 2.9 ms at one), and a fixed count
+    keeps a seeded run the same on machines with other core counts.
+    """
+    if config.torch_threads:
+        torch.set_num_threads(config.torch_threads)
+
+
 def load_trained(run_dir: str):
-    """(config, agent) of a finished or checkpointed run, ready to evaluate."""
+    """(config, agent) of a finished or checkpointed run, ready to evaluate: torch runs at the
+    run's threads from here on (`use_torch_threads`), as its own evaluations did."""
     try:
         payload = load_checkpoint(run_dir)  # no fallback: say which checkpoint is evaluated
     except CheckpointError as error:
@@ -312,6 +325,7 @@ def load_trained(run_dir: str):
         hint = f"; the older one may be readable: {older}" if os.path.isfile(older) else ""
         raise CheckpointError(f"{error}{hint}") from None
     config = TrainConfig.from_dict(payload["config"])
+    use_torch_threads(config)
     agent = build_agent(config)
     for name, module in agent.modules().items():
         module.load_state_dict(payload["modules"][name])
