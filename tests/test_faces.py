@@ -12,7 +12,7 @@ from marl_arm.envs.joint_map import decode_single, encode_single
 from marl_arm.envs.observations import (
     PROPRIO_FIELDS,
     PROPRIO_SIZE,
-    proprio_indices,
+    field_indices,
     state_fields,
 )
 from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
@@ -70,7 +70,7 @@ def test_pixels_proprio_is_the_image_beside_the_state_without_the_object():
     kwargs = dict(object_set="cube", image_size=32)
     both = ArmGraspEnv(obs_type="pixels_proprio", **kwargs)
     image_only = ArmGraspEnv(obs_type="pixels", **kwargs)
-    indices = proprio_indices(1)
+    indices = field_indices(1, PROPRIO_FIELDS)
     names = [name for name, size in state_fields(1) for _ in range(size)]
     assert [names[i] for i in indices] == [name for name in names if name in PROPRIO_FIELDS]
     assert len(indices) == PROPRIO_SIZE and "object_offsets" not in {names[i] for i in indices}

@@ -6,7 +6,7 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from marl_arm.envs.observations import object_offset_indices, state_fields
+from marl_arm.envs.observations import field_indices, state_fields
 from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.batched_env import ArmGraspBatchEnv
 from marl_arm.trainers.metrics import read_metrics
@@ -19,8 +19,11 @@ PIXELS = dict(obs_type="pixels_proprio", model="cnn", image_size=32)
 
 def test_the_offset_indices_are_the_state_fields_object_offsets():
     fields = dict(state_fields(2))
-    assert len(object_offset_indices(2)) == fields["object_offsets"] == 6
-    assert object_offset_indices(1) == [11, 12, 13]  # after 7 angles, 3 grasp point, 1 height
+    assert len(field_indices(2, ("object_offsets",))) == fields["object_offsets"] == 6
+    # after 7 angles, 3 grasp point, 1 height
+    assert field_indices(1, ("object_offsets",)) == [11, 12, 13]
+    with pytest.raises(ValueError, match="no field \\['object_pose'\\]"):
+        field_indices(1, ("object_pose",))
 
 
 @pytest.mark.parametrize("face", ["single", "vector"])

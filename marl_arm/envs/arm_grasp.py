@@ -36,10 +36,11 @@ from marl_arm.envs.joint_map import (
     wrist_is_coupled,
 )
 from marl_arm.envs.observations import (
+    PROPRIO_FIELDS,
     PROPRIO_SIZE,
     agent_observations,
+    field_indices,
     global_state,
-    proprio_indices,
     state_size,
 )
 from marl_arm.robots import ROBOTS
@@ -66,7 +67,7 @@ class ArmGraspEnv(ParallelEnv):
         self._joints = list(controlled_joints(self.robot, self.config.num_joints))
         self._couple_wrist = wrist_is_coupled(self.robot, self.config.num_joints)
         self._increments = choice_increments(self.config.actions_per_joint, self.config.delta)
-        self._proprio_indices = proprio_indices(self.config.num_objects)
+        self._proprio_indices = field_indices(self.config.num_objects, PROPRIO_FIELDS)
         self._action_spaces = {a: self._make_action_space() for a in self.possible_agents}
         self._observation_spaces = {a: self._make_observation_space()
                                     for a in self.possible_agents}

@@ -47,24 +47,19 @@ PROPRIO_FIELDS = ("joint_angles", "grasp_point", "fingertip_height", "progress")
 PROPRIO_SIZE = 12
 
 
-def proprio_indices(num_objects: int) -> list[int]:
-    """Where the `PROPRIO_FIELDS` lie in `state()`, in order (length `PROPRIO_SIZE`)."""
+def field_indices(num_objects: int, names: tuple[str, ...]) -> list[int]:
+    """Where the fields `names` lie in `state()`, in `state()`'s order (e.g. `PROPRIO_FIELDS`:
+    `PROPRIO_SIZE` indices). Raises ValueError for a name `state()` has no field of."""
+    fields = state_fields(num_objects)
+    unknown = sorted(set(names) - {name for name, _ in fields})
+    if unknown:
+        raise ValueError(f"state() has no field {unknown}; its fields: {[n for n, _ in fields]}")
     indices, start = [], 0
-    for name, size in state_fields(num_objects):
-        if name in PROPRIO_FIELDS:
+    for name, size in fields:
+        if name in names:
             indices += range(start, start + size)
         start += size
     return indices
-
-
-def object_offset_indices(num_objects: int) -> list[int]:
-    """Where `object_offsets` lies in `state()` (length 3 * num_objects)."""
-    start = 0
-    for name, size in state_fields(num_objects):
-        if name == "object_offsets":
-            return list(range(start, start + size))
-        start += size
-    raise AssertionError("state() has no object_offsets field")
 
 
 def agent_observations(state: np.ndarray, agents: list[str]) -> dict[str, np.ndarray]:

@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from marl_arm.envs.arm_grasp import ArmGraspEnv
-from marl_arm.envs.observations import proprio_indices
+from marl_arm.envs.observations import PROPRIO_FIELDS, field_indices
 from marl_arm.models.standardize import PRIOR_COUNT, STD_FLOOR
 
 if TYPE_CHECKING:
@@ -52,7 +52,7 @@ def proprio_statistics(state_stats: tuple | None, config: TrainConfig) -> tuple 
     if state_stats is None:
         raise ValueError("obs_type 'pixels_proprio' needs the state statistics (its "
                          "proprioception is standardised with them); got state_stats=None")
-    indices = proprio_indices(config.env.num_objects)
+    indices = field_indices(config.env.num_objects, PROPRIO_FIELDS)
     return state_stats[0][indices], state_stats[1][indices]
 
 

@@ -19,7 +19,7 @@ import torch
 from tensordict import TensorDictBase
 from torch import nn
 
-from marl_arm.envs.observations import object_offset_indices
+from marl_arm.envs.observations import field_indices
 from marl_arm.models.encoders import image_encoders
 
 OFFSET_SCALE_M = 0.1  # offsets span about +-0.3 m; in decimetres the probe's targets are O(1)
@@ -61,8 +61,8 @@ class ObjectProbe(nn.Module):
     def __init__(self, features: int, num_objects: int):
         super().__init__()
         self.head = nn.Linear(features, 3 * num_objects)
-        self.register_buffer("indices", torch.tensor(object_offset_indices(num_objects)),
-                             persistent=False)
+        offsets = field_indices(num_objects, ("object_offsets",))
+        self.register_buffer("indices", torch.tensor(offsets), persistent=False)
 
     def forward(self, features: torch.Tensor, state: torch.Tensor):
         target = state.index_select(-1, self.indices) / OFFSET_SCALE_M
