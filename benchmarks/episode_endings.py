@@ -40,9 +40,7 @@ def nearest_offset_cm(env: ArmGraspEnv) -> np.ndarray:
 def first_object(env: ArmGraspEnv) -> tuple[str, float]:
     """The URDF's robot name of the episode's first object (e.g. "blob812") and its bounding
     box's height at rest, cm."""
-    client, body = env.scene._p, env.scene.objects[0]  # the scene offers no public client
-    low, high = client.getAABB(body)
-    return client.getBodyInfo(body)[1].decode(), 100 * float(high[2] - low[2])
+    return env.scene.object_names()[0], 100 * float(env.scene.object_sizes_m()[0, 2])
 
 
 def run_episode(env: ArmGraspEnv, policy, seed: int) -> dict:

@@ -80,6 +80,9 @@ def test_objects_rest_on_the_floor_inside_the_tray():
         assert np.all(np.abs(positions[:, 0] - 0.62) < 0.16)
         assert np.all(np.abs(positions[:, 1] - 0.075) < 0.18)
         assert np.all(positions[:, 2] < scene.floor_z_m + 0.12)
+        sizes = scene.object_sizes_m()  # the random URDFs are a few to 20 cm across
+        assert sizes.shape == (3, 3) and np.all(sizes > 0.005) and np.all(sizes < 0.3)
+        assert all(name.startswith("blob") for name in scene.object_names())
 
 
 def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):

@@ -204,6 +204,15 @@ class ArmScene:
         return np.array([bool(self._p.getClosestPoints(self.arm.body, b, distance_m))
                          for b in self.objects])
 
+    def object_names(self) -> list[str]:
+        """The URDF robot name of each of the episode's objects (e.g. "blob812")."""
+        return [self._p.getBodyInfo(b)[1].decode() for b in self.objects]
+
+    def object_sizes_m(self) -> np.ndarray:
+        """Each object's axis-aligned bounding box (its extent in x, y and z), shape
+        (num_objects, 3), metres."""
+        return np.array([np.subtract(*self._p.getAABB(b)[::-1]) for b in self.objects])
+
     def lift_heights_m(self) -> np.ndarray:
         """How far each object is above where it rested at reset, shape (num_objects,), metres."""
         return self.object_positions()[:, 2] - self.object_rest_z_m
