@@ -34,6 +34,8 @@ class ArmGraspConfig:
             `"pixels_proprio"` (a dict of the image and the arm's proprioception, see
             `marl_arm.envs.observations`).
         image_size: camera image width and height, pixels (16..512).
+        rgbd: give the image a fourth channel, the camera's depth (an RGB-D camera's, see
+            `marl_arm.sim.camera`); like `image_size` and `camera`, unused by `"state"`.
         camera: the camera's view: `"wide"` (the whole tray and its walls) or `"tray"` (narrowed
             onto where objects lie, an object about twice as many pixels across).
         object_set: `"train"`, `"test"` (held-out random objects) or `"cube"`.
@@ -60,6 +62,7 @@ class ArmGraspConfig:
     continuous: bool = False
     obs_type: str = "pixels"
     image_size: int = 64
+    rgbd: bool = False
     camera: str = "wide"
     object_set: str = "train"
     num_objects: int = 1
@@ -84,6 +87,8 @@ class ArmGraspConfig:
             raise TypeError(f"continuous must be a bool, got {self.continuous!r}")
         _check_choice("obs_type", self.obs_type, OBS_TYPES)
         _check_int("image_size", self.image_size, 16, 512)
+        if not isinstance(self.rgbd, bool):
+            raise TypeError(f"rgbd must be a bool, got {self.rgbd!r}")
         _check_choice("object_set", self.object_set, OBJECT_SETS)
         _check_choice("camera", self.camera, tuple(CAMERA_VIEWS))
         _check_int("num_objects", self.num_objects, 1, 5)
@@ -100,6 +105,11 @@ class ArmGraspConfig:
     def sees_image(self) -> bool:
         """Whether the observation holds the camera image (`"pixels"` or `"pixels_proprio"`)."""
         return self.obs_type != "state"
+
+    @property
+    def image_channels(self) -> int:
+        """Channels of the observed image: 3 (RGB), or 4 with `rgbd`."""
+        return 4 if self.rgbd else 3
 
     def replace(self, **changes) -> "ArmGraspConfig":
         """A copy with `changes` applied (validated again)."""

@@ -1,8 +1,8 @@
 """Feature extractors: an MLP for state vectors; a small CNN, DrQ's encoder, a keypoint encoder
 (spatial softmax) and ResNet-18/34/50 for images.
 
-Images arrive as the env gives them, uint8 of shape (..., H, W, 3); encoders scale them to [0, 1]
-and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
+Images arrive as the env gives them, uint8 of shape (..., H, W, C), C = 3 (RGB) or 4 (RGB-D);
+encoders scale them to [0, 1] and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
 """
 from __future__ import annotations
 
@@ -58,26 +58,26 @@ def _mlp(in_features: int, hidden: int, input_stats) -> nn.Module:
                          nn.Linear(hidden, hidden), nn.ReLU())
 
 
-def _small_cnn(size: int) -> tuple[nn.Module, int]:
-    convs = nn.Sequential(nn.Conv2d(3, 32, 5, stride=2), nn.ReLU(),
+def _small_cnn(size: int, channels: int) -> tuple[nn.Module, int]:
+    convs = nn.Sequential(nn.Conv2d(channels, 32, 5, stride=2), nn.ReLU(),
                           nn.Conv2d(32, 64, 5, stride=2), nn.ReLU(),
                           nn.Conv2d(64, 64, 3, stride=2), nn.ReLU(), nn.Flatten())
     with torch.no_grad():
-        flat = convs(torch.zeros(1, 3, size, size)).shape[-1]
+        flat = convs(torch.zeros(1, channels, size, size)).shape[-1]
     return nn.Sequential(convs, nn.Linear(flat, 256), nn.ReLU()), 256
 
 
-def _drq(size: int) -> tuple[nn.Module, int]:
+def _drq(size: int, channels: int) -> tuple[nn.Module, int]:
     """DrQ's encoder (Kostrikov et al., 2020): four 3x3 convolutions of 32 channels, the first
     of stride 2, each with a ReLU, then its trunk: a linear map to 50 features, layer norm and
     tanh. A 64x64 image leaves the convolutions at 25x25 (20,000 values); the smallest image
     they fit is 15x15 (7, 5, 3, 1), below the env's smallest."""
-    layers = [nn.Conv2d(3, 32, 3, stride=2), nn.ReLU()]
+    layers = [nn.Conv2d(channels, 32, 3, stride=2), nn.ReLU()]
     for _ in range(3):
         layers += [nn.Conv2d(32, 32, 3, stride=1), nn.ReLU()]
     convs = nn.Sequential(*layers, nn.Flatten())
     with torch.no_grad():
-        flat = convs(torch.zeros(1, 3, size, size)).shape[-1]
+        flat = convs(torch.zeros(1, channels, size, size)).shape[-1]
     trunk = nn.Sequential(nn.Linear(flat, DRQ_FEATURES), nn.LayerNorm(DRQ_FEATURES), nn.Tanh())
     return nn.Sequential(convs, trunk), DRQ_FEATURES
 
@@ -102,20 +102,20 @@ class SpatialSoftmax(nn.Module):
         return (weights @ self.grid).flatten(1)  # (B, K, H*W) @ (H*W, 2)
 
 
-def _keypoints(size: int) -> tuple[nn.Module, int]:
+def _keypoints(size: int, channels: int) -> tuple[nn.Module, int]:
     """A 5x5 stride-2 convolution and two 3x3 ones of 32 channels (a 64x64 image leaves them at
     26x26), a 1x1 convolution to `KEYPOINTS` maps, their spatial softmax (2 * `KEYPOINTS`
     coordinates), then a linear layer of `KEYPOINT_HIDDEN` ReLU units."""
-    convs = nn.Sequential(nn.Conv2d(3, 32, 5, stride=2), nn.ReLU(),
+    convs = nn.Sequential(nn.Conv2d(channels, 32, 5, stride=2), nn.ReLU(),
                           nn.Conv2d(32, 32, 3), nn.ReLU(), nn.Conv2d(32, 32, 3), nn.ReLU(),
                           nn.Conv2d(32, KEYPOINTS, 1))
     with torch.no_grad():
-        _, _, height, width = convs(torch.zeros(1, 3, size, size)).shape
+        _, _, height, width = convs(torch.zeros(1, channels, size, size)).shape
     return nn.Sequential(convs, SpatialSoftmax(height, width),
                          nn.Linear(2 * KEYPOINTS, KEYPOINT_HIDDEN), nn.ReLU()), KEYPOINT_HIDDEN
 
 
-def _resnet(name: str) -> tuple[nn.Module, int]:
+def _resnet(name: str, channels: int) -> tuple[nn.Module, int]:
     """torchvision's ResNet, untrained, its 7x7 stride-2 stem replaced by a 3x3 stride-1 one.
 
     With the max-pool kept, a 64x64 image reaches the first residual stage at 32x32, as a CIFAR
@@ -126,7 +126,7 @@ def _resnet(name: str) -> tuple[nn.Module, int]:
     meaningless, and Q-learning's batches are not i.i.d. enough for them anyway.
     """
     net = getattr(torchvision.models, name)(weights=None, norm_layer=_group_norm)
-    net.conv1 = nn.Conv2d(3, 64, kernel_size=3, stride=1, padding=1, bias=False)
+    net.conv1 = nn.Conv2d(channels, 64, kernel_size=3, stride=1, padding=1, bias=False)
     features = net.fc.in_features
     net.fc = nn.Identity()
     return net, features
@@ -155,14 +155,15 @@ def make_encoder(name: str, obs_shape: tuple[int, ...], hidden: int = 256,
                          f"{'one of ' + str(IMAGE_ENCODERS) if is_image else 'mlp'}")
     if name == "mlp":
         return _FlattenBatch(_mlp(obs_shape[0], hidden, input_stats), 1, hidden, image=False)
+    size, channels = obs_shape[0], obs_shape[-1]
     if name == "cnn":
-        body, features = _small_cnn(obs_shape[0])
+        body, features = _small_cnn(size, channels)
     elif name == "drq":
-        body, features = _drq(obs_shape[0])
+        body, features = _drq(size, channels)
     elif name == "keypoints":
-        body, features = _keypoints(obs_shape[0])
+        body, features = _keypoints(size, channels)
     else:
-        body, features = _resnet(name)
+        body, features = _resnet(name, channels)
     return _FlattenBatch(body, 3, features, image=True, bfloat16=precision == "bfloat16")
 
 

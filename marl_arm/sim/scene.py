@@ -217,9 +217,10 @@ class ArmScene:
         """How far each object is above where it rested at reset, shape (num_objects,), metres."""
         return self.object_positions()[:, 2] - self.object_rest_z_m
 
-    def render(self, size: int | None = None) -> np.ndarray:
-        """The camera image, shape (size, size, 3), uint8; `size` defaults to `image_size`."""
-        return self.camera.render(size)
+    def render(self, size: int | None = None, depth: bool = False) -> np.ndarray:
+        """The camera image, shape (size, size, 3), uint8, or (size, size, 4) with `depth` (the
+        camera's depth channel last); `size` defaults to `image_size`."""
+        return self.camera.render(size, depth)
 
     def close(self) -> None:
         """Disconnect both pybullet clients (the scene's and the kinematics copy's)."""
