@@ -17,7 +17,8 @@ from marl_arm.envs.config import ArmGraspConfig
 PROFILES = ("smoke", "quick", "paper", "demo")  # demo: the README's first command, one study
 ENV_FIELDS = tuple(f.name for f in dataclasses.fields(ArmGraspConfig))
 # The baseline controllers act on privileged state; what the learner sees changes no episode.
-BASELINE_BLIND_FIELDS = ("obs_type", "image_size", "rgbd", "camera", "render_mode")
+BASELINE_BLIND_FIELDS = ("obs_type", "image_size", "rgbd", "wrist_camera", "camera",
+                         "render_mode")
 
 
 @dataclass(frozen=True)

@@ -5,14 +5,14 @@
 | Robot | `robot="kuka"` (Kuka iiwa with gripper, default) or `"panda"` (Franka Panda), see `marl_arm.robots` |
 | Agents | `joint_0 ... joint_{m-1}` (m = `num_joints`, 2..7), the robot's joints J0, J1, J3, J6, J2, J4, J5 in that order |
 | Action space (each agent) | `Discrete(actions_per_joint)`: position-target increments evenly spaced in `[-delta, +delta]` rad; or `Box(-1, 1, (1,), float32)` times `delta` when `continuous=True` |
-| Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)` (4 channels with `rgbd`, depth last), the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`; pixels_proprio: `Dict(pixels=<the image>, proprio=Box(-inf, inf, (12,), float32))`, see `marl_arm.envs.observations` |
+| Observation space (each agent) | pixels: `Box(0, 255, (image_size, image_size, 3), uint8)` (one more channel with `rgbd`, the depth; three more with `wrist_camera`, the gripper's view), the same camera image for all; state: `Box(-inf, inf, (state_size + m,), float32)`; pixels_proprio: `Dict(pixels=<the image>, proprio=Box(-inf, inf, (12,), float32))`, see `marl_arm.envs.observations` |
 | State space | `Box(-inf, inf, (state_size,), float32)`: `state()`, the global state |
 | Reward | one team reward: `min(lift / success_height_m, 1)` on the grasp, `-time_penalty` each step, plus potential-based shaping toward the nearest object (horizontal distance, and a quarter of the vertical, measured before the grasp) when `reward_mode="shaped"` |
 | Termination | after the automatic grasp (fingertips within 5 cm of the tray floor); truncation at `max_cycles` |
 | Info (each agent) | `is_success`, `lift_height` (m), `grasp_attempted`, `cycle` |
 
 Arguments (all keyword, the same on every face; see `ArmGraspConfig` for defaults and ranges):
-`robot`, `num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `rgbd`, `camera`, `object_set`,
+`robot`, `num_joints`, `actions_per_joint`, `delta`, `continuous`, `obs_type`, `image_size`, `rgbd`, `wrist_camera`, `camera`, `object_set`,
 `num_objects`, `max_cycles`, `reward_mode`, `render_mode` and the physics knobs of `ArmGraspConfig`.
 
 While the wrist pitch J5 is not an agent it keeps the gripper pointing down (the robot's
@@ -197,12 +197,20 @@ class ArmGraspEnv(ParallelEnv):
     def state(self) -> np.ndarray:
         return global_state(self.scene, self._origin_m, self._cycle / self.config.max_cycles)
 
+    def _image(self) -> np.ndarray:
+        """The observed image: the fixed camera's (with its depth under `rgbd`), then the wrist
+        camera's under `wrist_camera`; (image_size, image_size, image_channels), uint8."""
+        image = self.scene.render(depth=self.config.rgbd)
+        if self.config.wrist_camera:
+            image = np.concatenate([image, self.scene.render_wrist()], axis=2)
+        return image
+
     def _observations(self) -> dict:
         if self.config.obs_type == "pixels":
-            image = self.scene.render(depth=self.config.rgbd)
+            image = self._image()
             return {a: image.copy() for a in self.possible_agents}
         if self.config.obs_type == "pixels_proprio":
-            image = self.scene.render(depth=self.config.rgbd)
+            image = self._image()
             proprio = self.state()[self._proprio_indices]
             return {a: {"pixels": image.copy(), "proprio": proprio.copy()}
                     for a in self.possible_agents}

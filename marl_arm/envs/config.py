@@ -36,6 +36,9 @@ class ArmGraspConfig:
         image_size: camera image width and height, pixels (16..512).
         rgbd: give the image a fourth channel, the camera's depth (an RGB-D camera's, see
             `marl_arm.sim.camera`); like `image_size` and `camera`, unused by `"state"`.
+        wrist_camera: append the view of a camera on the gripper looking down
+            (`marl_arm.sim.camera.WristCamera`) as three more channels, after the fixed
+            camera's (and its depth); unused by `"state"`.
         camera: the camera's view: `"wide"` (the whole tray and its walls) or `"tray"` (narrowed
             onto where objects lie, an object about twice as many pixels across).
         object_set: `"train"`, `"test"` (held-out random objects) or `"cube"`.
@@ -63,6 +66,7 @@ class ArmGraspConfig:
     obs_type: str = "pixels"
     image_size: int = 64
     rgbd: bool = False
+    wrist_camera: bool = False
     camera: str = "wide"
     object_set: str = "train"
     num_objects: int = 1
@@ -87,8 +91,9 @@ class ArmGraspConfig:
             raise TypeError(f"continuous must be a bool, got {self.continuous!r}")
         _check_choice("obs_type", self.obs_type, OBS_TYPES)
         _check_int("image_size", self.image_size, 16, 512)
-        if not isinstance(self.rgbd, bool):
-            raise TypeError(f"rgbd must be a bool, got {self.rgbd!r}")
+        for name in ("rgbd", "wrist_camera"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
         _check_choice("object_set", self.object_set, OBJECT_SETS)
         _check_choice("camera", self.camera, tuple(CAMERA_VIEWS))
         _check_int("num_objects", self.num_objects, 1, 5)
@@ -108,8 +113,9 @@ class ArmGraspConfig:
 
     @property
     def image_channels(self) -> int:
-        """Channels of the observed image: 3 (RGB), or 4 with `rgbd`."""
-        return 4 if self.rgbd else 3
+        """Channels of the observed image: 3 (RGB), one more with `rgbd`, three more with
+        `wrist_camera`."""
+        return 3 + int(self.rgbd) + 3 * int(self.wrist_camera)
 
     def replace(self, **changes) -> "ArmGraspConfig":
         """A copy with `changes` applied (validated again)."""

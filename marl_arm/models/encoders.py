@@ -1,8 +1,9 @@
 """Feature extractors: an MLP for state vectors; a small CNN, DrQ's encoder, a keypoint encoder
 (spatial softmax) and ResNet-18/34/50 for images.
 
-Images arrive as the env gives them, uint8 of shape (..., H, W, C), C = 3 (RGB) or 4 (RGB-D);
-encoders scale them to [0, 1] and move channels first themselves. Every encoder maps (..., *obs_shape) to (..., features).
+Images arrive as the env gives them, uint8 of shape (..., H, W, C): C = 3 (RGB), plus 1 with the
+depth channel and 3 with the wrist camera's view; encoders scale them to [0, 1] and move channels
+first themselves. Every encoder maps (..., *obs_shape) to (..., features).
 """
 from __future__ import annotations
 

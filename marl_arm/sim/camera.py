@@ -11,6 +11,12 @@ With `depth=True` the image gets a fourth channel, as an RGB-D camera on a real 
 pixel's distance from the camera along its axis, `DEPTH_RANGE_M` mapped linearly onto 0..255
 (3.9 mm a level; nearer clips to 0, further, the sky beyond the tray, to 255). pybullet renders
 the depth buffer with every image, so the channel costs only its conversion.
+
+`WristCamera` is a second camera, on the gripper: it looks straight down from just above the
+grasp point, so the object's offset from the fingertips is its offset from the image's centre,
+whatever the object's height (the fixed camera shows a tall object's top displaced toward the
+arm). Its image's top points at the arm, as the fixed camera's does; it does not turn with the
+gripper's yaw, a simplification of a camera bolted to a wrist.
 """
 from __future__ import annotations
 
@@ -37,6 +43,14 @@ NEAR_M, FAR_M = 0.05, 3.0
 # The depth channel's span: in both views the arm's upper links at the home pose are 0.37-0.39 m
 # from the camera and the tray's floor and walls at most 0.88 m; beyond lies the sky.
 DEPTH_RANGE_M = (0.3, 1.3)
+
+
+# The wrist camera: this far above the grasp point the fingertips just show at the image's
+# edges; 70 degrees sees about 14 cm of floor when the gripper is at the grasp height.
+WRIST_HEIGHT_M = 0.05
+WRIST_FOV_DEG = 70.0
+WRIST_NEAR_M = 0.01
+WRIST_UP = (-1.0, 0.0, 0.0)  # the image's top points at the arm, as the fixed camera's
 
 
 class Camera:
@@ -75,3 +89,32 @@ def depth_levels(z_buffer: np.ndarray) -> np.ndarray:
     distance_m = FAR_M * NEAR_M / (FAR_M - (FAR_M - NEAR_M) * z_buffer)
     low, high = DEPTH_RANGE_M
     return np.clip((distance_m - low) / (high - low) * 255.0, 0.0, 255.0).round().astype(np.uint8)
+
+
+class WristCamera:
+    """The camera on the gripper (the module's docstring), rendering square RGB images.
+
+    Args:
+        client: the scene's `BulletClient`.
+        image_size: width and height of the image, pixels.
+    """
+
+    def __init__(self, client, image_size: int):
+        self._p = client
+        self.image_size = int(image_size)
+        self._projection = client.computeProjectionMatrixFOV(WRIST_FOV_DEG, 1.0, WRIST_NEAR_M,
+                                                             FAR_M)
+
+    def view_matrix(self, grasp_point_m: np.ndarray) -> tuple:
+        """pybullet's view matrix from `WRIST_HEIGHT_M` above `grasp_point_m`, looking down."""
+        eye = np.asarray(grasp_point_m, dtype=np.float64) + (0.0, 0.0, WRIST_HEIGHT_M)
+        return self._p.computeViewMatrix(eye.tolist(), (eye - (0.0, 0.0, 1.0)).tolist(),
+                                         WRIST_UP)
+
+    def render(self, grasp_point_m: np.ndarray) -> np.ndarray:
+        """The view above `grasp_point_m` (m, world), shape (image_size, image_size, 3), uint8."""
+        size = self.image_size
+        _, _, rgba, _, _ = self._p.getCameraImage(
+            size, size, self.view_matrix(grasp_point_m), self._projection,
+            renderer=self._p.ER_TINY_RENDERER, flags=self._p.ER_NO_SEGMENTATION_MASK)
+        return np.asarray(rgba, dtype=np.uint8).reshape(size, size, 4)[:, :, :3].copy()

@@ -21,7 +21,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from marl_arm.sim.arm import ArmBody
 from marl_arm.sim.assets import CUBE_RGBA, TRAY_URDF, object_urdfs
-from marl_arm.sim.camera import Camera
+from marl_arm.sim.camera import Camera, WristCamera
 from marl_arm.sim.kinematics import ArmKinematics
 from marl_arm.sim.objects import ObjectCache
 
@@ -100,6 +100,7 @@ class ArmScene:
         self.tray = self._p.loadURDF(TRAY_URDF, TRAY_POSITION_M, (0, 0, 1, 0), useFixedBase=True)
         self.arm = ArmBody(self._p, self.robot)
         self.camera = Camera(self._p, self.spec.image_size, self.spec.camera)
+        self.wrist_camera = WristCamera(self._p, self.spec.image_size)
         self._cache = ObjectCache(self._p, max(OBJECT_CACHE_SIZE, self.spec.num_objects),
                                   CUBE_RGBA if self.spec.object_set == "cube" else None)
         self.floor_z_m = self._measure_floor_z()
@@ -221,6 +222,10 @@ class ArmScene:
         """The camera image, shape (size, size, 3), uint8, or (size, size, 4) with `depth` (the
         camera's depth channel last); `size` defaults to `image_size`."""
         return self.camera.render(size, depth)
+
+    def render_wrist(self) -> np.ndarray:
+        """The wrist camera's image at the grasp point, shape (image_size, image_size, 3)."""
+        return self.wrist_camera.render(self.arm.grasp_point())
 
     def close(self) -> None:
         """Disconnect both pybullet clients (the scene's and the kinematics copy's)."""
