@@ -25,7 +25,7 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, mon
     dqn = next(job["train"] for job in jobs if job["kind"] == "train")
     _committed_study(tmp_path, {"dqn": dqn}, {"dqn": (100.0, 200.0)})
     assert measured_rates(str(tmp_path)) == {
-        (("dqn", 16), ("state", "mlp", "float32")): (150.0, 2)}
+        (("dqn", 16), ("state", "mlp", "float32", False, False)): (150.0, 2)}
     summary = plan_summary("replay", jobs, "smoke", str(tmp_path))
     assert summary.splitlines()[0].startswith("replay (smoke): 4 of 4 training runs to train "
                                               "(800 frames;")
@@ -44,21 +44,35 @@ def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(t
     monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
     jobs = plan_jobs("pixels", "smoke", 1, str(tmp_path))  # dqn and mappo, 200 frames each
     pixels = {job["train"]["algo"]: job["train"] for job in jobs if job["kind"] == "train"}
-    state = {algo: {**train, "obs_type": "state", "model": "mlp"}
+    state = {algo: {**train, "obs_type": "state", "model": "mlp", "wrist_camera": False}
              for algo, train in pixels.items()}
     _committed_study(tmp_path, {"dqn": state["dqn"], "dqn pixels": pixels["dqn"],
                                 "mappo": state["mappo"]},
                      {"dqn": (150.0,), "dqn pixels": (15.0,), "mappo": (50.0,)})
     summary = plan_summary("pixels", jobs, "smoke", str(tmp_path))
-    assert "dqn at batch 64, pixels_proprio, cnn, float32: 1 runs, 200 frames; 15.0 frames/s " \
-        "measured" in summary
-    assert ("mappo at batch 4, pixels_proprio, cnn, float32: 1 runs, 200 frames; 5.0 frames/s "
-            "estimated (its state, mlp, float32 rate times dqn at batch 64's ratio between the "
+    assert "dqn at batch 64, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; 15.0 " \
+        "frames/s measured" in summary
+    assert ("mappo at batch 4, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; 5.0 "
+            "frames/s estimated (its state, mlp, float32 rate times dqn at batch 64's ratio between the "
             "two settings)") in summary
     pixels["dqn"]["batch_size"] = 32
     summary = plan_summary("pixels", jobs, "smoke", str(tmp_path))
-    assert ("dqn at batch 32, pixels_proprio, cnn, float32: 1 runs, 200 frames; no committed run "
-            "measured its speed") in summary
+    assert ("dqn at batch 32, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; no "
+            "committed run measured its speed") in summary
+
+
+def test_a_wrist_camera_run_is_not_priced_at_the_fixed_cameras_rate(tmp_path, monkeypatch):
+    """The wrist camera renders a second image a step: dqn measured on the fixed camera alone
+    prices no run with the wrist camera, and says it has no measurement."""
+    monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
+    jobs = [job for job in plan_jobs("pixels", "smoke", 1, str(tmp_path))
+            if job["kind"] == "train" and job["train"]["algo"] == "dqn"]
+    assert jobs[0]["train"]["wrist_camera"] is True
+    _committed_study(tmp_path, {"dqn pixels": {**jobs[0]["train"], "wrist_camera": False}},
+                     {"dqn pixels": (15.0,)})
+    assert ("dqn at batch 64, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; no "
+            "committed run measured its speed") in plan_summary("pixels", jobs, "smoke",
+                                                               str(tmp_path))
 
 
 def test_bench_plan_trains_nothing(tmp_path, capsys):

@@ -25,9 +25,12 @@ from marl_arm.bench.records import RUNS_NAME, read_runs
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
 # What a run's speed depends on most: the learner at its minibatch size (on pixels the update's
-# arithmetic scales with it), and the setting (observation, model, precision) it trains in.
+# arithmetic scales with it), and the setting (observation, model, precision, and the image's
+# extra channels: a second render for the wrist camera) it trains in.
 LEARNER_FIELDS = ("algo", "batch_size")
-SETTING_FIELDS = ("obs_type", "model", "precision")
+SETTING_FIELDS = ("obs_type", "model", "precision", "rgbd", "wrist_camera")
+# the setting's switches, named in the plan only where set
+_SWITCH_NAMES = {"rgbd": "depth", "wrist_camera": "wrist camera"}
 
 
 def _key(train: dict) -> tuple:
@@ -51,10 +54,17 @@ def _describe_learner(learner: tuple) -> str:
     return f"{algo} at batch {batch_size}"
 
 
+def _describe_setting(setting: tuple) -> str:
+    """"pixels, cnn, float32", with "depth" and "wrist camera" after it where set."""
+    return ", ".join(_SWITCH_NAMES[field] if field in _SWITCH_NAMES else str(value)
+                     for field, value in zip(SETTING_FIELDS, setting)
+                     if field not in _SWITCH_NAMES or value)
+
+
 def _describe(key: tuple) -> str:
     """`_key` as the plan prints it: "dqn at batch 64, pixels_proprio, cnn, float32"."""
     learner, setting = key
-    return ", ".join((_describe_learner(learner), *map(str, setting)))
+    return f"{_describe_learner(learner)}, {_describe_setting(setting)}"
 
 
 def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
@@ -99,7 +109,7 @@ def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
     if not candidates:
         return None, ""
     _, rate, reference, other_setting = max(candidates, key=lambda c: c[0])
-    return rate, (f"estimated (its {', '.join(map(str, other_setting))} rate times "
+    return rate, (f"estimated (its {_describe_setting(other_setting)} rate times "
                   f"{_describe_learner(reference)}'s ratio between the two settings)")
 
 

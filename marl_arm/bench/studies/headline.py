@@ -5,8 +5,8 @@ Each learner trains on the cube and on the training objects; every run is evalua
 cube, the training objects and the held-out test objects (200 episodes each under `quick`),
 so the README's headline is regenerated at the current commit by one command. The state
 learner is VDN, the learner of the earlier headline (`results/headline/`, trained with older
-code); the pixel learner is dqn with a row of the pixel recipe (`PIXEL_ROW`: image and
-proprioception from the tray camera, random shift, 3-step returns).
+code); the pixel learner is dqn with a row of the pixel recipe (`PIXEL_ROW`: the image alone,
+from the tray camera and the wrist camera, random shift, 3-step returns).
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from functools import partial
 
 from marl_arm.bench.plots import CONVERGED_LINE, learning_curves, table_chart
 from marl_arm.bench.studies._shared import SMOKE_PIXELS, STATE, TASK
-from marl_arm.bench.studies.pixel_recipe import TRAY, row_training
+from marl_arm.bench.studies.pixel_recipe import WRIST_IMAGE_ONLY, row_training
 from marl_arm.bench.study import Budget, RunSpec, Study
 from marl_arm.bench.tables import (
     ROW,
@@ -34,21 +34,24 @@ TARGETS = (*CONVERGED_LINE, (PAPER_SUCCESS, f"the paper's {PAPER_SUCCESS:.2%}"))
 EVALUATIONS = (("cube", {"object_set": "cube"}), ("training objects", {"object_set": "train"}),
                ("test objects", {"object_set": "test"}))
 STATE_LEARNER = "vdn"
-# The pixel recipe's row the headline trains: the shift and 3-step returns on the tray camera
-# led the single-seed explorations (0.90 and 0.95 at 30,000-40,000 frames, decisions.md); the
-# ablation's verdicts are to confirm it.
-PIXEL_ROW = f"{TRAY}, shift 4, 3-step returns"
+# The pixel recipe's row the headline trains: with the wrist camera's view beside the tray
+# camera's, dqn on the training objects ended at 0.815 and 0.835 with the proprioception (seeds 0
+# and 1, 40,000 frames) against the tray camera's 0.765 and 0.75, and at 0.835 from the images
+# alone (seed 0), the setting the paper's policy sees (decisions.md); the ablation's verdicts are
+# to confirm it.
+PIXEL_ROW = WRIST_IMAGE_ONLY
+PIXEL_OBSERVATION = "image, tray and wrist cameras"
 PIXELS = row_training(PIXEL_ROW)
 PIXEL_LEARNER = PIXELS.pop("algo")
 _OBJECT_SETS = (("cube", "cube"), ("training objects", "train"))
-# frames per run: profile -> setting -> object set -> one row per budget. The pixel learner on
-# the training objects was still rising at 40,000 frames (0.82 in training's last 20-episode
-# evaluations, 0.77 held out), so it has a second row at the 100,000 frames the pixel issue
-# allows; a row past the first budget says its frames in its label.
+# frames per run: profile -> setting -> object set -> one row per budget (a row past the first
+# budget says its frames in its label). The pixel learner trains on the training objects for the
+# 100,000 frames the pixel issue allows: the tray camera's was still rising at 40,000 (0.77 held
+# out) and ended at 0.80-0.85 at 100,000 (decisions.md).
 _FRAMES = {"smoke": {"state": {"cube": (200,), "train": (200,)},
                      "pixels": {"cube": (200,), "train": (200,)}},
            "quick": {"state": {"cube": (40_000,), "train": (60_000,)},
-                     "pixels": {"cube": (40_000,), "train": (40_000, 100_000)}},
+                     "pixels": {"cube": (40_000,), "train": (100_000,)}},
            "paper": {"state": {"cube": (100_000,), "train": (100_000,)},
                      "pixels": {"cube": (100_000,), "train": (100_000,)}}}
 
@@ -57,7 +60,7 @@ def _rows(profile: str) -> list[RunSpec]:
     rows = []
     for setting, algo, observation, fields in (
             ("state", STATE_LEARNER, "state", STATE),
-            ("pixels", PIXEL_LEARNER, "image + proprioception", PIXELS)):
+            ("pixels", PIXEL_LEARNER, PIXEL_OBSERVATION, PIXELS)):
         # smoke: the cube rows only (the tests' time; every run is still evaluated on all sets)
         for trained_on, object_set in _OBJECT_SETS[:1] if profile == "smoke" else _OBJECT_SETS:
             budgets = _FRAMES[profile][setting][object_set]

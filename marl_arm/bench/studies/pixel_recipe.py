@@ -6,7 +6,9 @@ image alone (the small CNN, its linear head, the default camera); a hidden layer
 control for the next row, whose head has one); the arm's proprioception beside the image
 (`pixels_proprio`); the camera narrowed onto the tray; DrQ's random shift of 4 pixels; 3-step
 returns; the object probe (a training-only auxiliary loss that predicts the object's offset from
-the gripper from the image features, `trainers/object_probe.py`). Every row learns from minibatches
+the gripper from the image features, `trainers/object_probe.py`). Two rows add the wrist camera
+(`wrist_camera`: a second view, from just above the grasp point looking down) to the 3-step row,
+with the proprioception and without it (the image alone, both views). Every row learns from minibatches
 of 64 (`Q_PIXEL_BATCH`) and computes in float32: bfloat16 encoders (`--precision bfloat16`) are
 1.6x faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
 EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
@@ -38,30 +40,38 @@ Q_PIXEL_BATCH = 64
 
 
 def _spec(label: str, proprio: bool, head: str, camera: str, shift: int,
-          n_steps: int = 1, probe: float = 0.0) -> RunSpec:
+          n_steps: int = 1, probe: float = 0.0, wrist: bool = False) -> RunSpec:
     """One row: dqn with the small CNN on the image (and, with `proprio`, the arm's
-    proprioception), its head, camera, random shift in pixels, n-step returns and the object
-    probe's weight."""
+    proprioception), its head, camera (and, with `wrist`, the wrist camera's view beside it),
+    random shift in pixels, n-step returns and the object probe's weight."""
     columns = {"observation": "image + proprioception" if proprio else "image", "head": head,
-               "camera": camera, "shift": shift, "n_steps": n_steps, "object_probe": probe}
+               "camera": f"{camera} + wrist" if wrist else camera, "shift": shift,
+               "n_steps": n_steps, "object_probe": probe}
     train = dict(algo="dqn", model="cnn", obs_type="pixels_proprio" if proprio else "pixels",
                  head=head, camera=camera, augment_pad=shift, n_steps=n_steps,
                  batch_size=Q_PIXEL_BATCH)
-    if probe:  # absent otherwise, so the earlier rows keep the configs their runs recorded
+    # each absent unless set, so the earlier rows keep the configs their runs recorded
+    if probe:
         train["object_probe"] = probe
+    if wrist:
+        train["wrist_camera"] = True
     return RunSpec(label, columns, train)
 
 
 TRAY = "image + proprioception, tray camera"
+RECIPE = f"{TRAY}, shift 4, 3-step returns"
+WRIST = f"{RECIPE}, wrist camera"
+WRIST_IMAGE_ONLY = "image, tray and wrist cameras, shift 4, 3-step returns"
 _ROWS = [  # each ingredient on top of the row before it
     _spec("image", False, "linear", "wide", 0),
     _spec("image, hidden-layer head", False, "mlp", "wide", 0),
     _spec("image + proprioception", True, "mlp", "wide", 0),
     _spec(TRAY, True, "mlp", "tray", 0),
     _spec(f"{TRAY}, shift 4", True, "mlp", "tray", 4),
-    _spec(f"{TRAY}, shift 4, 3-step returns", True, "mlp", "tray", 4, n_steps=3),
-    _spec(f"{TRAY}, shift 4, 3-step returns, object probe in training", True, "mlp", "tray", 4,
-          n_steps=3, probe=1.0),
+    _spec(RECIPE, True, "mlp", "tray", 4, n_steps=3),
+    _spec(f"{RECIPE}, object probe in training", True, "mlp", "tray", 4, n_steps=3, probe=1.0),
+    _spec(WRIST, True, "mlp", "tray", 4, n_steps=3, wrist=True),  # on top of RECIPE
+    _spec(WRIST_IMAGE_ONLY, False, "mlp", "tray", 4, n_steps=3, wrist=True),  # WRIST less proprio
 ]
 
 
@@ -99,9 +109,10 @@ STUDY = Study(
         Finding("proprioception", "image + proprioception", "image, hidden-layer head"),
         Finding("tray camera", TRAY, "image + proprioception"),
         Finding("random shift", f"{TRAY}, shift 4", TRAY),
-        Finding("3-step returns", f"{TRAY}, shift 4, 3-step returns", f"{TRAY}, shift 4"),
-        Finding("object probe", f"{TRAY}, shift 4, 3-step returns, object probe in training",
-                f"{TRAY}, shift 4, 3-step returns")),),
+        Finding("3-step returns", RECIPE, f"{TRAY}, shift 4"),
+        Finding("object probe", f"{RECIPE}, object probe in training", RECIPE),
+        Finding("wrist camera", WRIST, RECIPE),
+        Finding("proprioception beside both views", WRIST, WRIST_IMAGE_ONLY)),),
     columns=(ROW, ("observation", column("observation")), ("head", column("head")),
              ("camera", column("camera")),
              ("shift (px)", column("shift")), ("n-step", column("n_steps")),

@@ -3,11 +3,11 @@ recipe, so that single, vectorized and joint-as-agent control are compared where
 its claims.
 
 Every row trains the recipe of the headline's pixel row (`headline.PIXEL_ROW`: the small CNN on the
-image and the arm's proprioception from the tray camera, a hidden-layer head, DrQ's random shift of
-4 pixels) with 3-step returns where the learner has them (the Q-learners; the PPO learners have GAE
+images of the tray camera and the wrist camera, a hidden-layer head, DrQ's random shift of 4
+pixels) with 3-step returns where the learner has them (the Q-learners; the PPO learners have GAE
 instead) and minibatches of 64 for the Q-learners (the PPO learners keep their own); a row's critic
-or mixer reads `state()` where its algorithm does (MAPPO, QMIX), as in training only; the policies
-evaluated see the image and the proprioception.
+or mixer reads `state()` where its algorithm does (MAPPO, QMIX), in training only; the policies
+evaluated see the images alone.
 """
 from __future__ import annotations
 
