@@ -53,8 +53,8 @@ def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(t
     assert "dqn at batch 64, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; 15.0 " \
         "frames/s measured" in summary
     assert ("mappo at batch 4, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; 5.0 "
-            "frames/s estimated (its state, mlp, float32 rate times dqn at batch 64's ratio between the "
-            "two settings)") in summary
+            "frames/s estimated (its state, mlp, float32 rate times dqn at batch 64's ratio "
+            "between the two settings)") in summary
     pixels["dqn"]["batch_size"] = 32
     summary = plan_summary("pixels", jobs, "smoke", str(tmp_path))
     assert ("dqn at batch 32, pixels, cnn, float32, wrist camera: 1 runs, 200 frames; no "

@@ -108,4 +108,4 @@ def test_the_picks_tune_the_state_rows_only(tmp_path):
     trained = [job["train"] for job in plan_jobs("headline", "quick", 1, str(tmp_path))
                if job["kind"] == "train"]
     assert {t["obs_type"]: t.get("lr") for t in trained} == {"state": 3e-3,
-                                                              "pixels_proprio": None}
+                                                              "pixels": None}

@@ -8,13 +8,13 @@ control for the next row, whose head has one); the arm's proprioception beside t
 returns; the object probe (a training-only auxiliary loss that predicts the object's offset from
 the gripper from the image features, `trainers/object_probe.py`). Two rows add the wrist camera
 (`wrist_camera`: a second view, from just above the grasp point looking down) to the 3-step row,
-with the proprioception and without it (the image alone, both views). Every row learns from minibatches
-of 64 (`Q_PIXEL_BATCH`) and computes in float32: bfloat16 encoders (`--precision bfloat16`) are
-1.6x faster on a CPU with AMX but emulated, and several times slower, on one without (an AVX2-only
-EPYC here: decisions.md), so a study declared in bfloat16 would cost hours more on some of the
-machines it resumes on. The policy that is evaluated sees the image (and, where the row says so,
-the proprioception); no row's policy reads the object's pose (the probe's row reads it in training
-only, and its label says so).
+with the proprioception and without it (the image alone, both views). Every row learns from
+minibatches of 64 (`Q_PIXEL_BATCH`) and computes in float32: bfloat16 encoders (`--precision
+bfloat16`) are 1.6x faster on a CPU with AMX but emulated, and several times slower, on one
+without (an AVX2-only EPYC here: decisions.md), so a study declared in bfloat16 would cost hours
+more on some of the machines it resumes on. The policy that is evaluated sees the image (and,
+where the row says so, the proprioception); no row's policy reads the object's pose (the probe's
+row reads it in training only, and its label says so).
 """
 from __future__ import annotations
 
