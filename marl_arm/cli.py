@@ -75,6 +75,10 @@ def _eval(args: argparse.Namespace) -> None:
     from marl_arm.trainers.trainer import evaluate_run
 
     print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
+    if args.filmstrip:
+        from marl_arm.filmstrip import film_run
+
+        print(f"saved {film_run(args.run_dir, args.filmstrip, args.filmstrip_seed)}")
 
 
 def _bench(args: argparse.Namespace) -> None:
@@ -163,6 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = commands.add_parser("eval", help="evaluate a run's checkpoint on held-out seeds")
     evaluate.add_argument("run_dir", help="a run directory (or its checkpoint.pt)")
     evaluate.add_argument("--episodes", type=int, default=100, help="episodes (default: 100)")
+    evaluate.add_argument("--filmstrip", metavar="PNG",
+                          help="also save one episode as the images the policy saw, one row "
+                               "per camera")
+    evaluate.add_argument("--filmstrip-seed", type=int, metavar="SEED",
+                          help="the filmed episode's seed (default: the first evaluated one)")
     evaluate.set_defaults(run=_eval)
     _add_bench_parsers(commands)
     return parser

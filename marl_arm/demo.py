@@ -5,11 +5,11 @@ import math
 import os
 from dataclasses import dataclass, field
 
-import numpy as np
 from tqdm import tqdm
 
 from marl_arm.atomic import write_json_atomic
 from marl_arm.envs.arm_grasp import ArmGraspEnv
+from marl_arm.filmstrip import outcome, record_episode, save_filmstrip
 from marl_arm.provenance import provenance
 
 
@@ -50,40 +50,21 @@ def run_demo(config: DemoConfig) -> dict:
         steps = row["mean_success_steps"]  # NaN when nothing succeeded
         print(f"{name:<10} {row['success_rate']:>8.2f} {'[%.2f, %.2f]' % tuple(row['ci95']):>14} "
               f"{'-' if math.isnan(steps) else f'{steps:.1f}':>6}")
-    filmstrip = save_filmstrip(config, os.path.join(config.out, "scripted_episode.png"))
+    filmstrip = film_scripted(config, os.path.join(config.out, "scripted_episode.png"))
     summary = {"config": vars(config), "controllers": rows, **provenance()}
     write_json_atomic(os.path.join(config.out, "summary.json"), summary)
     print(f"saved {filmstrip} and {os.path.join(config.out, 'summary.json')}")
     return summary
 
 
-def save_filmstrip(config: DemoConfig, path: str, frames: int = 8) -> str:
-    """One scripted episode as a row of camera frames, saved as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def film_scripted(config: DemoConfig, path: str) -> str:
+    """One scripted episode as a row of 128x128 camera frames, saved as a PNG."""
     from baselines import ScriptedIKPolicy
 
     env = ArmGraspEnv(obs_type="pixels", object_set=config.object_set, image_size=128,
                       num_joints=config.num_joints)
-    observations, _ = env.reset(seed=config.seed)
-    images, policy, info = [observations["joint_0"]], ScriptedIKPolicy(), {}
-    while env.agents:
-        observations, _, _, _, infos = env.step(policy.act(env))
-        images.append(observations["joint_0"])
-        info = infos["joint_0"]
-    picks = np.linspace(0, len(images) - 1, min(frames, len(images))).round().astype(int)
-    figure, axes = plt.subplots(1, len(picks), figsize=(2 * len(picks), 2.4))
-    for axis, index in zip(np.atleast_1d(axes), picks):
-        axis.imshow(images[index])
-        axis.set_title(f"step {index}", fontsize=9)
-        axis.axis("off")
-    figure.suptitle(f"scripted controller, seed {config.seed}: "
-                    f"{'lifted' if info.get('is_success') else 'missed'} "
-                    f"({info.get('lift_height', 0.0):.2f} m) in {len(images) - 1} steps")
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    figure.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(figure)
-    return path
+    frames, info = record_episode(env, ScriptedIKPolicy(), config.seed)
+    env.close()
+    return save_filmstrip(
+        frames, env.config, path,
+        f"scripted controller, seed {config.seed}: {outcome(info, len(frames) - 1)}", columns=8)
