@@ -113,6 +113,18 @@ def _bench(args: argparse.Namespace) -> None:
         raise RunsDiverged("; ".join(diverged))
 
 
+def _readme(args: argparse.Namespace) -> None:
+    from marl_arm.bench.readme import sync_readme
+
+    changed = sync_readme(args.root, check=args.check)
+    for spec in changed:
+        print(f"{'differs' if args.check else 'rewrote'}: {spec}")
+    if not changed:
+        print("README.md quotes every table as committed")
+    elif args.check:
+        sys.exit(1)
+
+
 def _plot(args: argparse.Namespace) -> None:
     from marl_arm.bench.report import regenerate
     from marl_arm.bench.studies import STUDIES, get_study
@@ -208,6 +220,12 @@ def _add_bench_parsers(commands) -> None:
     plot.add_argument("study", help=f"one of {', '.join(studies)}")
     plot.add_argument("--out", default="results", help="results folder (default: results)")
     plot.set_defaults(run=_plot)
+    readme = commands.add_parser("readme", help="rewrite the README's quoted tables from the "
+                                                "committed results (bench/readme.py)")
+    readme.add_argument("--check", action="store_true",
+                        help="write nothing; exit 1 if a quoted table differs from its file")
+    readme.add_argument("--root", default=".", help="the repository (default: .)")
+    readme.set_defaults(run=_readme)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,0 +1,76 @@
+"""The README's quoted tables equal the committed ones (`marl-arm readme`, `bench/readme.py`)."""
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from marl_arm.bench.readme import first_table, render, sync, sync_readme
+from marl_arm.cli import main as cli_main
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TABLE = """# A study
+
+`marl-arm bench study` ...
+
+| row | success | steps | seeds |
+|---|---|---|---|
+| dqn | 0.97 [0.95, 0.99] | 9.4 | 5 |
+| random | 0.04 [0.02, 0.10] | 41.0 | 100 episodes |
+
+| a second table | is not quoted |
+|---|---|
+"""
+
+
+def _repo(tmp_path, readme: str):
+    (tmp_path / "results" / "study").mkdir(parents=True)
+    (tmp_path / "results" / "study" / "table.md").write_text(TABLE)
+    (tmp_path / "README.md").write_text(readme)
+    return tmp_path
+
+
+def test_the_first_table_is_read_and_cut_to_the_named_columns():
+    rows = first_table(TABLE)
+    assert rows[0] == ["row", "success", "steps", "seeds"] and len(rows) == 3
+    assert render(rows, ["row", "seeds"]) == ("| row | seeds |\n|---|---|\n| dqn | 5 |\n"
+                                              "| random | 100 episodes |\n")
+    with pytest.raises(ValueError, match=r"columns \['frames'\] are not in the table"):
+        render(rows, ["row", "frames"])
+
+
+def test_a_stale_quote_is_rewritten_from_its_file_and_the_rest_is_kept(tmp_path):
+    readme = ("Intro.\n\n<!-- quote: results/study/table.md; row; success -->\n"
+              "| row | success |\n|---|---|\n| dqn | 0.50 [0.40, 0.60] |\n<!-- /quote -->\n\n"
+              "Outro with | a pipe.\n")
+    text, changed = sync(readme, str(_repo(tmp_path, readme)))
+    assert changed == ["results/study/table.md; row; success"]
+    assert text == ("Intro.\n\n<!-- quote: results/study/table.md; row; success -->\n"
+                    "| row | success |\n|---|---|\n| dqn | 0.97 [0.95, 0.99] |\n"
+                    "| random | 0.04 [0.02, 0.10] |\n<!-- /quote -->\n\nOutro with | a pipe.\n")
+    assert sync(text, str(tmp_path)) == (text, [])
+
+
+def test_readme_check_names_the_differing_quote_and_fails_while_writing_nothing(tmp_path,
+                                                                               capsys):
+    readme = "<!-- quote: results/study/table.md -->\n| row |\n|---|\n<!-- /quote -->\n"
+    root = _repo(tmp_path, readme)
+    with pytest.raises(SystemExit) as exit_info:
+        cli_main(["readme", "--check", "--root", str(root)])
+    assert exit_info.value.code == 1
+    assert "differs: results/study/table.md" in capsys.readouterr().out
+    assert (root / "README.md").read_text() == readme
+    cli_main(["readme", "--root", str(root)])
+    assert "| dqn | 0.97 [0.95, 0.99] | 9.4 | 5 |" in (root / "README.md").read_text()
+    assert sync_readme(str(root), check=True) == []
+
+
+def test_a_quote_of_a_missing_file_is_refused_by_name(tmp_path):
+    readme = "<!-- quote: results/none/table.md -->\n<!-- /quote -->\n"
+    with pytest.raises(ValueError, match="quotes results/none/table.md, which does not exist"):
+        sync(readme, str(_repo(tmp_path, readme)))
+
+
+def test_the_committed_readme_quotes_every_table_as_committed():
+    """The drift guard: a redrawn table must be requoted (`marl-arm readme`) before it lands."""
+    assert sync_readme(REPO, check=True) == []
