@@ -10,13 +10,12 @@ average steps of the successful episodes.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
 from tqdm import tqdm
 
 from baselines import POLICIES, evaluate_policy
-from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.atomic import write_record
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.provenance import provenance
 from marl_arm.robots import ROBOTS
@@ -62,12 +61,11 @@ def main() -> None:
               args.seed + args.episodes - 1], "num_joints": args.num_joints, "robot": args.robot,
               "rows": baseline_rows(args.episodes, args.seed, args.num_joints, args.robot),
               **provenance()}
-    write_json_atomic(os.path.join(args.out, "baseline_rates.json"), record)
     table = markdown(record)
-    write_text_atomic(os.path.join(args.out, "baseline_rates.md"),
-                      f"# Reference controllers ({args.robot})\n\n`{record['command']}`, seeds "
-                      f"{record['seeds'][0]}..{record['seeds'][1]}, "
-                      f"commit `{record['git_commit']}`, {record['utc']}.\n\n{table}")
+    write_record(args.out, "baseline_rates", record,
+                 f"# Reference controllers ({args.robot})\n\n`{record['command']}`, seeds "
+                 f"{record['seeds'][0]}..{record['seeds'][1]}, "
+                 f"commit `{record['git_commit']}`, {record['utc']}.\n\n{table}")
     print(table)
 
 

@@ -269,7 +269,7 @@ def _variants(robots: list[str], baseline_tree: str | None) -> list[dict]:
 
 def main() -> None:
     sys.path.insert(0, ROOT)
-    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.atomic import write_record
     from marl_arm.provenance import provenance
     from marl_arm.robots import ROBOTS
 
@@ -316,8 +316,7 @@ def main() -> None:
               "variants": [_labels(v) for v in variants], "note": args.note,
               "throughput": rows, "cost_split": splits, "memory": memory,
               "kuka_diverse_reference": reference, **provenance()}
-    write_json_atomic(os.path.join(args.out, "env_throughput.json"), record)
-    write_text_atomic(os.path.join(args.out, "env_throughput.md"), _markdown(record))
+    write_record(args.out, "env_throughput", record, _markdown(record))
 
 
 def _reference(args) -> dict | None:

@@ -104,7 +104,7 @@ def main() -> None:
         return
     from sb3_side_by_side import require_sb3
 
-    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.atomic import write_record
     from marl_arm.provenance import provenance
 
     require_sb3()
@@ -123,9 +123,7 @@ def main() -> None:
     record = {"command": "python " + " ".join(sys.argv), "frames": args.frames,
               "note": args.note, "rows": rows, "bounds": bounds,
               "sb3_version": stable_baselines3.__version__, **provenance()}
-    os.makedirs(args.out, exist_ok=True)
-    write_json_atomic(os.path.join(args.out, "sb3_env_share.json"), record)
-    write_text_atomic(os.path.join(args.out, "sb3_env_share.md"), markdown(record))
+    write_record(args.out, "sb3_env_share", record, markdown(record))
     print(markdown(record))
 
 

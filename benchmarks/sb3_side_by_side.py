@@ -73,7 +73,7 @@ import time
 import numpy as np
 import torch
 
-from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.atomic import write_json_atomic, write_record
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.joint_map import decode_single
 from marl_arm.evaluation import evaluate_policy
@@ -551,8 +551,7 @@ def main() -> None:
         path = os.path.join(args.out, "sb3_side_by_side.json")
         with open(path) as stream:
             record = {**json.load(stream), "differences": DIFFERENCES}
-        write_json_atomic(path, record)
-        write_text_atomic(os.path.join(args.out, "sb3_side_by_side.md"), markdown(record))
+        write_record(args.out, "sb3_side_by_side", record, markdown(record))
         return
     if "sb3" in args.libraries or args.one:
         require_sb3()
@@ -581,9 +580,7 @@ def main() -> None:
               "loadavg_end": [round(x, 2) for x in os.getloadavg()],
               "rows": rows, "summary": summarise(rows), "differences": DIFFERENCES,
               **origin}
-    os.makedirs(args.out, exist_ok=True)
-    write_json_atomic(os.path.join(args.out, "sb3_side_by_side.json"), record)
-    write_text_atomic(os.path.join(args.out, "sb3_side_by_side.md"), markdown(record))
+    write_record(args.out, "sb3_side_by_side", record, markdown(record))
     print(markdown(record))
 
 

@@ -252,7 +252,7 @@ def main() -> None:
         print(json.dumps({**row, "obs_type": args.obs_type}))
         return
     sys.path.insert(0, ROOT)
-    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.atomic import write_record
     from marl_arm.provenance import provenance
 
     for ratio in args.ratios or []:
@@ -279,8 +279,7 @@ def main() -> None:
               "torch_threads": args.torch_threads, **provenance()}
     name = "train_profile" if args.obs_type == "state" else f"train_profile_{args.obs_type}"
     record["obs_type"] = args.obs_type
-    write_json_atomic(os.path.join(args.out, f"{name}.json"), record)
-    write_text_atomic(os.path.join(args.out, f"{name}.md"), markdown(record))
+    write_record(args.out, name, record, markdown(record))
     print(markdown(record))
 
 

@@ -20,7 +20,7 @@ import time
 import numpy as np
 import torch
 
-from marl_arm.atomic import write_json_atomic, write_text_atomic
+from marl_arm.atomic import write_record
 from marl_arm.models import SingleNetwork, parameter_count, parameter_megabytes
 from marl_arm.provenance import provenance
 from marl_arm.trainers import ALGORITHMS, TrainConfig, Trainer
@@ -79,8 +79,7 @@ def main() -> None:
     record = {"command": "python " + " ".join(sys.argv), "frames": args.frames,
               "throughput": rows, "forward": forwards, "torch_threads": torch.get_num_threads(),
               **provenance()}
-    write_json_atomic(os.path.join(args.out, "train_throughput.json"), record)
-    write_text_atomic(os.path.join(args.out, "train_throughput.md"), markdown(record))
+    write_record(args.out, "train_throughput", record, markdown(record))
 
 
 def markdown(record: dict) -> str:

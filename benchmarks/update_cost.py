@@ -153,7 +153,7 @@ def main() -> None:
     args = parser.parse_args()
     import torch
 
-    from marl_arm.atomic import write_json_atomic, write_text_atomic
+    from marl_arm.atomic import write_record
     from marl_arm.provenance import provenance
 
     rows, matmul = measure(args.models, args.precisions, args.batch, args.image_size,
@@ -164,8 +164,7 @@ def main() -> None:
               "image_size": args.image_size, "reps": args.reps, "note": args.note,
               "device": args.device, "device_name": device_name, "rows": rows,
               "matmul": matmul, **provenance()}
-    write_json_atomic(os.path.join(args.out, "update_cost.json"), record)
-    write_text_atomic(os.path.join(args.out, "update_cost.md"), markdown(record))
+    write_record(args.out, "update_cost", record, markdown(record))
     print(markdown(record))
 
 

@@ -72,6 +72,13 @@ def write_json_atomic(path: str | os.PathLike, data) -> Path:
     return write_text_atomic(path, text + "\n")
 
 
+def write_record(folder: str | os.PathLike, name: str, record: dict, text: str) -> Path:
+    """A benchmark's figures: `record` as `<folder>/<name>.json` and its markdown `text` beside
+    it as `<name>.md`, each atomically (the folder made if missing); returns the JSON's path."""
+    write_text_atomic(Path(folder) / f"{name}.md", text)
+    return write_json_atomic(Path(folder) / f"{name}.json", record)
+
+
 def json_safe(data):
     """`data` with every non-finite float (in dicts, lists and tuples) replaced by None."""
     if isinstance(data, float):

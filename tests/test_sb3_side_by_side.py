@@ -121,3 +121,24 @@ def test_ours_as_sb3_trains_ours_with_just_the_named_settings_changed(tmp_path):
     default = TrainConfig.from_options(algo="ppo").to_dict()
     assert config["num_envs"] == 1 != default["num_envs"]
     assert config["batch_size"] == default["batch_size"] and config["lr"] == default["lr"]
+
+
+def test_sb3_env_share_times_the_env_inside_sb3s_training_and_writes_its_record(tmp_path):
+    """`benchmarks/sb3_env_share.py`: every training frame is one timed env step, the env's time
+    is part of the wall clock, and the record and its table land side by side."""
+    pytest.importorskip("stable_baselines3")
+    share = importlib.import_module("sb3_env_share")
+    row = share.measure("dqn", seed=0, frames=320)  # SB3's DQN collects 8 frames at a time
+    assert row["frames"] == 320
+    assert 0 < row["env_s"] < row["train_s"] and row["env_share"] == row["env_s"] / row["train_s"]
+    from marl_arm.atomic import write_record
+    from marl_arm.provenance import provenance
+
+    record = {"command": "python benchmarks/sb3_env_share.py", "frames": 320, "note": "",
+              "rows": [row], "bounds": {"dqn": row["env_share"]}, "sb3_version": "2.9.2",
+              **provenance()}
+    write_record(tmp_path, "sb3_env_share", record, share.markdown(record))
+    table = (tmp_path / "sb3_env_share.md").read_text()
+    assert f"| dqn | 0 | 320 | {row['train_s']:.1f} |" in table
+    assert f"the lowest share per algorithm, dqn {row['env_share']:.0%}." in table
+    assert (tmp_path / "sb3_env_share.json").exists()
