@@ -44,16 +44,14 @@ PIXEL_OBSERVATION = "image, tray and wrist cameras"
 PIXELS = row_training(PIXEL_ROW)
 PIXEL_LEARNER = PIXELS.pop("algo")
 _OBJECT_SETS = (("cube", "cube"), ("training objects", "train"))
-# frames per run: profile -> setting -> object set -> one row per budget (a row past the first
-# budget says its frames in its label). The pixel learner trains on the training objects for the
-# 100,000 frames the pixel issue allows: the tray camera's was still rising at 40,000 (0.77 held
-# out) and ended at 0.80-0.85 at 100,000 (decisions.md).
-_FRAMES = {"smoke": {"state": {"cube": (200,), "train": (200,)},
-                     "pixels": {"cube": (200,), "train": (200,)}},
-           "quick": {"state": {"cube": (40_000,), "train": (60_000,)},
-                     "pixels": {"cube": (40_000,), "train": (100_000,)}},
-           "paper": {"state": {"cube": (100_000,), "train": (100_000,)},
-                     "pixels": {"cube": (100_000,), "train": (100_000,)}}}
+# frames per run: profile -> setting -> object set. The pixel learner trains on the training
+# objects for the 100,000 frames the pixel issue allows: the tray camera's was still rising at
+# 40,000 (0.77 held out) and ended at 0.80-0.85 at 100,000 (decisions.md).
+_FRAMES = {"smoke": {"state": {"cube": 200, "train": 200}, "pixels": {"cube": 200, "train": 200}},
+           "quick": {"state": {"cube": 40_000, "train": 60_000},
+                     "pixels": {"cube": 40_000, "train": 100_000}},
+           "paper": {"state": {"cube": 100_000, "train": 100_000},
+                     "pixels": {"cube": 100_000, "train": 100_000}}}
 
 
 def _rows(profile: str) -> list[RunSpec]:
@@ -63,18 +61,14 @@ def _rows(profile: str) -> list[RunSpec]:
             ("pixels", PIXEL_LEARNER, PIXEL_OBSERVATION, PIXELS)):
         # smoke: the cube rows only (the tests' time; every run is still evaluated on all sets)
         for trained_on, object_set in _OBJECT_SETS[:1] if profile == "smoke" else _OBJECT_SETS:
-            budgets = _FRAMES[profile][setting][object_set]
-            for frames in budgets:
-                label = f"{algo}, {observation}, {trained_on}"
-                if frames != budgets[0]:
-                    label += f", {frames // 1000}k frames"
-                rows.append(RunSpec(
-                    label,
-                    {"algo": algo, "observation": observation, "trained_on": object_set,
-                     "frames": frames},  # the object set's name, as the baseline rows give it
-                    dict(algo=algo, **fields, object_set=object_set, frames=frames,
-                         eval_every=frames if profile == "smoke" else frames // 4,
-                         buffer_size=frames)))
+            frames = _FRAMES[profile][setting][object_set]
+            rows.append(RunSpec(
+                f"{algo}, {observation}, {trained_on}",
+                {"algo": algo, "observation": observation, "trained_on": object_set,
+                 "frames": frames},  # the object set's name, as the baseline rows give it
+                dict(algo=algo, **fields, object_set=object_set, frames=frames,
+                     eval_every=frames if profile == "smoke" else frames // 4,
+                     buffer_size=frames)))
     return rows
 
 
