@@ -64,6 +64,7 @@ def measure(algo: str, seed: int, frames: int) -> dict:
 
 
 def markdown(record: dict) -> str:
+    """The record as a table, one row per run, and the bound it sets."""
     lines = ["# Stable-Baselines3: its time inside our env", "",
              f"`{record['command']}` on {record['machine']['cpu']} "
              f"({record['machine']['logical_cores']} cores), commit `{record['git_commit']}`, "
@@ -110,19 +111,22 @@ def main() -> None:
     require_sb3()
     import stable_baselines3
 
+    origin = provenance()  # the code that runs: read before the runs, not after them
     rows = []
     for seed in args.seeds:
         for algo in args.algos:
             done = subprocess.run([sys.executable, __file__, "--one", algo, str(seed),
                                    "--frames", str(args.frames)], capture_output=True,
-                                  text=True, check=True)
+                                  text=True)
+            if done.returncode:
+                sys.exit(f"error: the run of {algo} seed {seed} failed:\n{done.stderr}")
             rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
             print(f"{algo} seed {seed}: {rows[-1]['env_share']:.0%} of "
                   f"{rows[-1]['train_s']:.1f} s in the env", flush=True)
     bounds = {algo: min(r["env_share"] for r in rows if r["algo"] == algo) for algo in args.algos}
     record = {"command": "python " + " ".join(sys.argv), "frames": args.frames,
               "note": args.note, "rows": rows, "bounds": bounds,
-              "sb3_version": stable_baselines3.__version__, **provenance()}
+              "sb3_version": stable_baselines3.__version__, **origin}
     write_record(args.out, "sb3_env_share", record, markdown(record))
     print(markdown(record))
 

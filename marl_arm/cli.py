@@ -74,6 +74,9 @@ def _train(args: argparse.Namespace) -> None:
 def _eval(args: argparse.Namespace) -> None:
     from marl_arm.trainers.trainer import evaluate_run
 
+    if args.filmstrip_seed is not None and not args.filmstrip:
+        raise ValueError("--filmstrip-seed names the filmed episode: pass --filmstrip PNG too")
+
     print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
     if args.filmstrip:
         from marl_arm.filmstrip import film_run

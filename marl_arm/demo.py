@@ -63,8 +63,10 @@ def film_scripted(config: DemoConfig, path: str) -> str:
 
     env = ArmGraspEnv(obs_type="pixels", object_set=config.object_set, image_size=128,
                       num_joints=config.num_joints)
-    frames, info = record_episode(env, ScriptedIKPolicy(), config.seed)
-    env.close()
+    try:
+        frames, info = record_episode(env, ScriptedIKPolicy(), config.seed)
+    finally:
+        env.close()
     return save_filmstrip(
         frames, env.config, path,
         f"scripted controller, seed {config.seed}: {outcome(info, len(frames) - 1)}", columns=8)

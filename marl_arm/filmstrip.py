@@ -21,7 +21,11 @@ FRAMES = 10  # columns of a filmstrip: evenly spaced steps, the first and the la
 
 def record_episode(env: ArmGraspEnv, policy, seed: int) -> tuple[list[np.ndarray], dict]:
     """The images `policy` (`act(env, observations)`) saw in the episode seeded `seed`: the
-    reset's, then one after each step, each (H, W, C) uint8; and the last step's info."""
+    reset's, then one after each step, each (H, W, C) uint8; and the last step's info. A state
+    env is filmed through `render()`, so it needs `render_mode="rgb_array"`."""
+    if not env.config.sees_image and env.render_mode != "rgb_array":
+        raise ValueError("a state env is filmed through render(): create it with "
+                         "render_mode='rgb_array'")
     observations, _ = env.reset(seed=seed)
     frames, info = [_seen(env, observations)], {}
     while env.agents:
@@ -57,6 +61,8 @@ def save_filmstrip(frames: list[np.ndarray], config: ArmGraspConfig, path: str, 
                    columns: int = FRAMES) -> str:
     """Draw up to `columns` evenly spaced `frames` (one column each, one row per camera view)
     under `title`; save the PNG at `path` and return it."""
+    if columns < 1:
+        raise ValueError(f"columns must be at least 1, got {columns}")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -38,9 +38,12 @@ def test_a_recorded_episode_holds_every_observed_image_in_order(tmp_path):
     """The scripted controller's episode: the reset's image, then one per step, each the
     observation the env gave; the PNG has a row per camera."""
     env = ArmGraspEnv(obs_type="pixels", image_size=32, wrist_camera=True, max_cycles=20)
-    frames, info = record_episode(env, ScriptedIKPolicy(), seed=3)
-    first, _ = ArmGraspEnv(obs_type="pixels", image_size=32, wrist_camera=True,
-                           max_cycles=20).reset(seed=3)
+    fresh = ArmGraspEnv(obs_type="pixels", image_size=32, wrist_camera=True, max_cycles=20)
+    try:
+        frames, info = record_episode(env, ScriptedIKPolicy(), seed=3)
+        first, _ = fresh.reset(seed=3)
+    finally:
+        env.close(), fresh.close()
     assert np.array_equal(frames[0], first["joint_0"])
     assert all(frame.shape == (32, 32, 6) for frame in frames)
     assert 2 <= len(frames) <= 21 and "is_success" in info
@@ -64,9 +67,22 @@ def test_eval_films_the_trained_policy_on_the_episode_it_scored(tmp_path, capsys
     cli_main(["eval", out, "--episodes", "1", "--filmstrip", png])
     printed = capsys.readouterr().out
     assert f"saved {png}" in printed and os.path.getsize(png) > 0
-    evaluated = json.load(open(os.path.join(out, "final_eval.json")))
+    with open(os.path.join(out, "final_eval.json")) as stream:
+        evaluated = json.load(stream)
     steps, lifted = evaluated["episode_steps"][0], evaluated["episode_successes"][0]
     frames, title, _ = film_episode(out)
     assert len(frames) == steps + 1
     assert ("lifted" if lifted else "missed") in title
     assert f"in {steps} steps" in title and "seed 1000000" in title
+
+
+def test_a_state_env_without_rgb_rendering_or_a_film_of_no_columns_is_refused(tmp_path):
+    env = ArmGraspEnv(obs_type="state", max_cycles=5)
+    try:
+        with pytest.raises(ValueError, match="render_mode='rgb_array'"):
+            record_episode(env, ScriptedIKPolicy(), seed=0)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="columns must be at least 1, got 0"):
+        save_filmstrip([np.zeros((8, 8, 3), np.uint8)], ArmGraspConfig(obs_type="pixels"),
+                       str(tmp_path / "none.png"), "nothing", columns=0)

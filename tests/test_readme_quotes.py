@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from marl_arm.bench.readme import first_table, render, sync, sync_readme
+from marl_arm.bench.readme import first_table, quotes, render, sync, sync_readme
 from marl_arm.cli import main as cli_main
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -65,6 +65,16 @@ def test_readme_check_names_the_differing_quote_and_fails_while_writing_nothing(
     assert sync_readme(str(root), check=True) == []
 
 
+@pytest.mark.parametrize("readme, line", [
+    ("<!-- quote: results/study/table.md -->\n| old |\n\nProse to keep.\n", 1),
+    ("<!-- quote: results/study/table.md -->\nProse to keep.\n"
+     "<!-- quote: results/study/table.md -->\n| old |\n<!-- /quote -->\n", 1),
+    ("Prose.\n<!-- /quote -->\n", 2)])
+def test_a_quote_left_open_is_refused_by_its_line_and_swallows_no_prose(tmp_path, readme, line):
+    with pytest.raises(ValueError, match=f"README.md line {line}: "):
+        sync(readme, str(_repo(tmp_path, readme)))
+
+
 def test_a_quote_of_a_missing_file_is_refused_by_name(tmp_path):
     readme = "<!-- quote: results/none/table.md -->\n<!-- /quote -->\n"
     with pytest.raises(ValueError, match="quotes results/none/table.md, which does not exist"):
@@ -72,5 +82,11 @@ def test_a_quote_of_a_missing_file_is_refused_by_name(tmp_path):
 
 
 def test_the_committed_readme_quotes_every_table_as_committed():
-    """The drift guard: a redrawn table must be requoted (`marl-arm readme`) before it lands."""
+    """The drift guard: a redrawn table must be requoted (`marl-arm readme`) before it lands,
+    and the README's copies of the studies' tables are quotes (a lost marker fails here)."""
     assert sync_readme(REPO, check=True) == []
+    readme = open(os.path.join(REPO, "README.md")).read()
+    quoted_files = {spec.split("; ")[0] for _, _, spec in quotes(readme)}
+    assert {f"results/{study}/table.md" for study in (
+        "action-space", "replay", "headline", "pixel-recipe", "pixels",
+        "demo/action-space")} <= quoted_files

@@ -19,8 +19,8 @@ import re
 
 from marl_arm.atomic import write_text_atomic
 
-QUOTE = re.compile(r"^<!-- quote: (?P<spec>.+?) -->\n(?P<body>.*?)^<!-- /quote -->$",
-                   re.MULTILINE | re.DOTALL)
+OPENER = re.compile(r"<!-- quote: (?P<spec>[^\n]+?) -->")
+CLOSER = "<!-- /quote -->"
 
 
 def first_table(markdown: str) -> list[list[str]]:
@@ -30,6 +30,7 @@ def first_table(markdown: str) -> list[list[str]]:
     for line in markdown.splitlines():
         if line.startswith("|"):
             started = True
+            # the tables the harness writes have no empty or escaped (\\|) cells
             cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
             if not all(set(cell) <= {"-", ":"} and cell for cell in cells):
                 rows.append(cells)
@@ -65,27 +66,58 @@ def quoted(spec: str, root: str) -> str:
         rows = first_table(stream.read())
     if not rows:
         raise ValueError(f"the README quotes {path}, which holds no table")
-    return render(rows, columns or None)
+    if any(len(row) != len(rows[0]) for row in rows):
+        raise ValueError(f"the README quotes {path}, whose table has rows of another width "
+                         f"than its header")
+    try:
+        return render(rows, columns or None)
+    except ValueError as error:
+        raise ValueError(f"the README quotes {path}: {error}") from None
+
+
+def quotes(readme: str) -> list[tuple[int, int, str]]:
+    """(opener line, closer line, spec) of every quote in `readme`, lines counted from 0; a
+    quote left open (another opener, or the end, before its closer) is a ValueError naming its
+    line."""
+    lines, found, start = readme.split("\n"), [], None
+    for number, line in enumerate(lines):
+        opener = OPENER.fullmatch(line)
+        if opener or line == CLOSER:
+            if (start is None) == (line == CLOSER):
+                at = number if start is None else start
+                raise ValueError(f"README.md line {at + 1}: a quote needs one "
+                                 f"'<!-- quote: PATH -->' line, then its table, then "
+                                 f"'{CLOSER}'")
+            if opener:
+                start = number
+            else:
+                found.append((start, number, OPENER.fullmatch(lines[start])["spec"]))
+                start = None
+    if start is not None:
+        raise ValueError(f"README.md line {start + 1}: the quote has no '{CLOSER}' line")
+    return found
 
 
 def sync(readme: str, root: str) -> tuple[str, list[str]]:
     """`readme` with every quoted block rewritten from the files under `root`, and the specs of
     the blocks that changed."""
-    changed = []
-
-    def rewrite(match: re.Match) -> str:
-        body = quoted(match["spec"], root)
-        if body != match["body"]:
-            changed.append(match["spec"])
-        return f"<!-- quote: {match['spec']} -->\n{body}<!-- /quote -->"
-
-    return QUOTE.sub(rewrite, readme), changed
+    lines, changed, done = readme.split("\n"), [], 0
+    out = []
+    for start, end, spec in quotes(readme):
+        body = quoted(spec, root)
+        if "\n".join(lines[start + 1:end]) + "\n" != body:
+            changed.append(spec)
+        out += lines[done:start + 1] + body.rstrip("\n").split("\n")
+        done = end
+    return "\n".join(out + lines[done:]), changed
 
 
 def sync_readme(root: str, check: bool = False) -> list[str]:
     """Rewrite `root`'s README.md from its results (not with `check`); returns the specs of the
     blocks that differed."""
     path = os.path.join(root, "README.md")
+    if not os.path.isfile(path):
+        raise ValueError(f"no README.md in {root}")
     with open(path) as stream:
         text, changed = sync(stream.read(), root)
     if changed and not check:
