@@ -60,7 +60,9 @@ _BUDGETS = {
 }
 
 STUDY = Study(
-    name="pixels", title="Every algorithm on pixels (small CNN)", budgets=_BUDGETS, rows=_rows,
+    name="pixels",
+    title="Every algorithm on pixels (the small CNN on the tray and wrist cameras' images)",
+    budgets=_BUDGETS, rows=_rows,
     notes=(verdict_note(Finding("Table 2 on pixels, success", "dqn", "ppo"),
                         Finding("one agent or one per joint on pixels", "dqn", "vdn")),),
     columns=(ROW, ("scheme", column("scheme")), ("model", column("model")),
