@@ -72,16 +72,17 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _eval(args: argparse.Namespace) -> None:
-    from marl_arm.trainers.trainer import evaluate_run
+    from marl_arm.trainers.trainer import evaluate_agent, load_trained
 
     if args.filmstrip_seed is not None and not args.filmstrip:
         raise ValueError("--filmstrip-seed names the filmed episode: pass --filmstrip PNG too")
-
-    print(_format_eval(evaluate_run(args.run_dir, args.episodes)))
+    config, agent = load_trained(args.run_dir)  # once, for the evaluation and the film
+    print(_format_eval(evaluate_agent(agent, config, args.episodes)))
     if args.filmstrip:
         from marl_arm.filmstrip import film_run
 
-        print(f"saved {film_run(args.run_dir, args.filmstrip, args.filmstrip_seed)}")
+        path = film_run(args.run_dir, args.filmstrip, args.filmstrip_seed, (config, agent))
+        print(f"saved {path}")
 
 
 def _bench(args: argparse.Namespace) -> None:

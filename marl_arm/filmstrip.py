@@ -95,15 +95,16 @@ def outcome(info: dict, steps: int) -> str:
             f"({info.get('lift_height', 0.0):.2f} m) in {steps} steps")
 
 
-def film_episode(run_dir: str, seed: int | None = None
+def film_episode(run_dir: str, seed: int | None = None, trained: tuple | None = None
                  ) -> tuple[list[np.ndarray], str, ArmGraspConfig]:
     """The images the trained policy of `run_dir` (a run directory or its checkpoint) saw on the
     episode seeded `seed` (default: its first held-out evaluation episode), a title saying the
-    run, the seed and the outcome, and the env's configuration."""
+    run, the seed and the outcome, and the env's configuration. `trained`: the run's (config,
+    agent) where the caller has loaded them already (`load_trained`)."""
     from marl_arm.trainers.faces import LearnedPolicy
     from marl_arm.trainers.trainer import load_trained
 
-    config, agent = load_trained(run_dir)
+    config, agent = trained or load_trained(run_dir)
     seed = config.eval_seed if seed is None else int(seed)
     env_options = vars(config.env)
     if not config.env.sees_image:  # a state policy's film is the env's render
@@ -120,7 +121,8 @@ def film_episode(run_dir: str, seed: int | None = None
     return frames, title, config.env
 
 
-def film_run(run_dir: str, path: str, seed: int | None = None) -> str:
-    """Save `film_episode(run_dir, seed)` as a filmstrip at `path`; returns the path."""
-    frames, title, env_config = film_episode(run_dir, seed)
+def film_run(run_dir: str, path: str, seed: int | None = None,
+             trained: tuple | None = None) -> str:
+    """Save `film_episode(run_dir, seed, trained)` as a filmstrip at `path`; returns the path."""
+    frames, title, env_config = film_episode(run_dir, seed, trained)
     return save_filmstrip(frames, env_config, path, title)
