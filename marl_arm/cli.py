@@ -7,6 +7,7 @@
     marl-arm eval runs/vdn --episodes 100
     marl-arm bench action-space --profile quick     # results/action-space/: table, plots
     marl-arm plot action-space                      # redraw them from runs.jsonl
+    marl-arm misses headline --row ROW --reference scripted   # which episodes each seed misses
 """
 from __future__ import annotations
 
@@ -143,6 +144,20 @@ def _plot(args: argparse.Namespace) -> None:
               + _staleness(study_dir))
 
 
+def _misses(args: argparse.Namespace) -> None:
+    from marl_arm.bench.misses import format_report, miss_report
+    from marl_arm.bench.records import read_runs
+    from marl_arm.bench.studies import get_study
+
+    study = get_study(args.study)
+    if args.limit < 0:
+        raise ValueError(f"--limit must be at least 0, got {args.limit}")
+    report = miss_report(read_runs(os.path.join(args.out, study.name)), args.row,
+                         args.evaluation, args.reference, study.baseline_columns,
+                         dict(study.evaluations).get(args.evaluation))
+    print(format_report(report, args.limit))
+
+
 def _staleness(study_dir: str) -> str:
     """' (stale: why)' when the study's runs were trained with other code, else ''."""
     from marl_arm.bench.freshness import study_staleness
@@ -224,6 +239,21 @@ def _add_bench_parsers(commands) -> None:
     plot.add_argument("study", help=f"one of {', '.join(studies)}")
     plot.add_argument("--out", default="results", help="results folder (default: results)")
     plot.set_defaults(run=_plot)
+    misses = commands.add_parser(
+        "misses", help="which held-out episodes a row's seeds miss, and whether a baseline "
+                       "misses them too (from runs.jsonl: every run meets the same episodes)")
+    misses.add_argument("study", help=f"one of {', '.join(studies[:-1])}")
+    misses.add_argument("--row", required=True, metavar="LABEL", help="a trained row's label")
+    misses.add_argument("--evaluation", default="final",
+                        help="'final' (the run's own training set, default) or the name of one "
+                             "of the study's extra evaluations ('training objects')")
+    misses.add_argument("--reference", default=None, metavar="BASELINE",
+                        help="a baseline's label, with its columns where the label is "
+                             "ambiguous ('scripted [trained_on=train]')")
+    misses.add_argument("--limit", type=int, default=10,
+                        help="most missed episodes listed (default: 10)")
+    misses.add_argument("--out", default="results", help="results folder (default: results)")
+    misses.set_defaults(run=_misses)
     readme = commands.add_parser("readme", help="rewrite the README's quoted tables from the "
                                                 "committed results (bench/readme.py)")
     readme.add_argument("--check", action="store_true",
