@@ -71,10 +71,12 @@ def test_a_bad_choice_is_refused_by_name(kwargs, message):
     assert message in str(error.value)
 
 
-def test_seeds_evaluated_on_other_episodes_are_refused():
+def test_seeds_evaluated_on_other_episodes_or_without_outcomes_are_refused():
     rows = [_final(0, [1, 0]), {**_final(1, [1, 0]), "first_seed": 7}]
     with pytest.raises(ValueError, match="evaluated on different episodes"):
         miss_report(rows, "dqn")
+    with pytest.raises(ValueError, match="recorded no per-episode outcomes"):
+        miss_report([{**_final(0, [1, 0]), "episode_successes": None}], "dqn")
 
 
 def test_the_command_reads_the_studys_runs(tmp_path, capsys):

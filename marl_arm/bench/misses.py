@@ -106,7 +106,11 @@ def _evaluation_of(final: dict, evaluation: str) -> dict:
 
 
 def _same_episodes(outcomes: list[dict], what: str) -> tuple[int, int]:
-    """The (first seed, episodes) that every one of `outcomes` shares; a `ValueError` if not."""
+    """The (first seed, episodes) that every one of `outcomes` shares; a `ValueError` if not,
+    or if one recorded no per-episode outcomes."""
+    if any(not stats.get("episode_successes") for stats in outcomes):
+        raise ValueError(f"{what}: an evaluation recorded no per-episode outcomes "
+                         f"(a run finished before runs recorded them): retrain it")
     spans = {(stats["first_seed"], stats["episodes"]) for stats in outcomes}
     if len(spans) != 1:
         raise ValueError(f"{what} were evaluated on different episodes "
