@@ -5,18 +5,21 @@ import json
 
 from marl_arm.bench import plan_jobs
 from marl_arm.bench.estimate import measured_rates, plan_summary
+from marl_arm.bench.reuse import DERIVED_FROM
 from marl_arm.cli import main as cli_main
+from marl_arm.trainers import TrainConfig
 
 
 def _committed_study(out, configs: dict, rates: dict) -> None:
-    """A study folder whose row `label` (trained as `configs[label]`) ran one run at each of
-    `rates[label]`'s frames/s."""
-    study = out / "done"
-    study.mkdir(parents=True)
-    (study / "meta.json").write_text(json.dumps({"rows": configs}))
-    rows = [{"kind": "final", "label": label, "frames": 1000, "wall_s": 1000 / rate}
-            for label, label_rates in rates.items() for rate in label_rates]
-    (study / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    """A study folder whose row `label` (trained as `configs[label]`) finished one run at each
+    of `rates[label]`'s frames/s, each a `result.json` as the runner writes it."""
+    for label, label_rates in rates.items():
+        config = TrainConfig.from_options(**configs[label]).to_dict()
+        for index, rate in enumerate(label_rates):
+            run = out / "done" / "runs" / "quick" / f"{label.replace(' ', '_')}-seed{index}"
+            run.mkdir(parents=True)
+            (run / "result.json").write_text(json.dumps(
+                {"config": config, "frames": 1000, "train_wall_s": 1000 / rate}))
 
 
 def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, monkeypatch):
@@ -32,8 +35,24 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, mon
     assert ("dqn at batch 16, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured "
             "over 2 committed runs") in summary
     jobs = plan_jobs("pixel-recipe", "smoke", 1, str(tmp_path))
-    assert "no committed run measured its speed" in plan_summary("pixel-recipe", jobs, "smoke",
-                                                                 str(tmp_path))
+    summary = plan_summary("pixel-recipe", jobs, "smoke", str(tmp_path))
+    assert "no committed run measured its speed" in summary
+    assert summary.endswith("total: no estimate: no finished run measured the speed of any "
+                            "of these")
+
+
+def test_a_taken_result_and_a_baseline_are_not_measurements(tmp_path):
+    """A result taken from another study's run is that run's measurement, counted once; a
+    baseline's result trained nothing."""
+    train = next(job["train"] for job in plan_jobs("replay", "smoke", 1, str(tmp_path))
+                 if job["kind"] == "train")
+    _committed_study(tmp_path, {"dqn": train, "copy": train}, {"dqn": (100.0,), "copy": (1.0,)})
+    copy = tmp_path / "done" / "runs" / "quick" / "copy-seed0" / "result.json"
+    copy.write_text(json.dumps({**json.loads(copy.read_text()), DERIVED_FROM: "elsewhere"}))
+    baseline = tmp_path / "done" / "runs" / "quick" / "baseline-scripted" / "result.json"
+    baseline.parent.mkdir()
+    baseline.write_text(json.dumps({"final": {"success_rate": 0.9}}))
+    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 1)]
 
 
 def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(tmp_path,
@@ -44,7 +63,8 @@ def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(t
     monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
     jobs = plan_jobs("pixels", "smoke", 1, str(tmp_path))  # dqn and mappo, 200 frames each
     pixels = {job["train"]["algo"]: job["train"] for job in jobs if job["kind"] == "train"}
-    state = {algo: {**train, "obs_type": "state", "model": "mlp", "wrist_camera": False}
+    state = {algo: {**train, "obs_type": "state", "model": "mlp", "wrist_camera": False,
+                    "augment_pad": 0}
              for algo, train in pixels.items()}
     _committed_study(tmp_path, {"dqn": state["dqn"], "dqn pixels": pixels["dqn"],
                                 "mappo": state["mappo"]},

@@ -2,11 +2,12 @@
 
 Runs that another study's finished runs already hold (`bench/reuse.py`: same config, training
 code and evaluation seeds) are counted apart: they are taken, not trained. The estimate
-divides each other unfinished run's frames by the training frames per second that committed
+divides each other unfinished run's frames by the training frames per second that finished
 runs of the same learner (algorithm and minibatch size) in the same setting (observation,
-model, precision) measured (`<out>/*/runs.jsonl` with its `meta.json`, else the repository's
-`results/`: the final row's frames over its training wall clock; the median over runs), so it
-speaks for the machine those runs were trained on and leaves out the final evaluations. A
+model, precision, camera switches) measured (each `result.json` under `<out>/*/runs/`, else
+under the repository's `results/`: its frames over its training wall clock; the median over
+runs), so it speaks for the machine those runs were trained on, leaves out the final
+evaluations, and counts a study's runs as they land, before its table is written. A
 learner not yet measured in a setting is estimated from its rate in another and the ratio of
 the two settings' rates for a learner measured in both; one with neither is named as such,
 not guessed.
@@ -14,14 +15,15 @@ not guessed.
 from __future__ import annotations
 
 import functools
+import glob
 import json
 import os
 from collections import defaultdict
 
 import numpy as np
 
-from marl_arm.bench.jobs import needs_running, process_code_hash
-from marl_arm.bench.records import RUNS_NAME, read_runs
+from marl_arm.bench.jobs import RESULT_NAME, needs_running, process_code_hash
+from marl_arm.bench.reuse import DERIVED_FROM, derive_result
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
 # What a run's speed depends on most: the learner at its minibatch size (on pixels the update's
@@ -68,21 +70,25 @@ def _describe(key: tuple) -> str:
 
 
 def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
-    """`_key` -> (median training frames/s, runs measured) over the committed studies in
-    `out`."""
+    """`_key` -> (median training frames/s, runs measured) over the finished runs under `out`
+    (`<out>/<study>/runs/<profile>/<run>/result.json`; a result taken from another study's run
+    counts once, as that run)."""
     rates: dict = defaultdict(list)
-    for study in sorted(os.listdir(out)) if os.path.isdir(out) else ():
-        study_dir = os.path.join(out, study)
-        meta_path = os.path.join(study_dir, "meta.json")
-        if not (os.path.exists(meta_path) and os.path.exists(os.path.join(study_dir,
-                                                                          RUNS_NAME))):
-            continue
-        with open(meta_path) as stream:
-            configs = json.load(stream).get("rows", {})
-        for row in read_runs(study_dir):
-            if row["kind"] == "final" and row["label"] in configs and row.get("wall_s"):
-                rates[_key(configs[row["label"]])].append(row["frames"] / row["wall_s"])
+    pattern = os.path.join(out, "*", "runs", "*", "*", RESULT_NAME)
+    for path in sorted(glob.glob(pattern)):
+        with open(path) as stream:
+            result = json.load(stream)
+        if result.get("train_wall_s") and "config" in result and DERIVED_FROM not in result:
+            rates[_key(_flat_options(result["config"]))].append(
+                result["frames"] / result["train_wall_s"])
     return {key: (float(np.median(values)), len(values)) for key, values in rates.items()}
+
+
+def _flat_options(config: dict) -> dict:
+    """A run's recorded config (`TrainConfig.to_dict()`) as flat options, read as recorded:
+    a field since retired does not make an old run unreadable."""
+    nested = {k: v for k, v in config.items() if k not in ("env", "algorithm")}
+    return {**config.get("algorithm", {}), **config.get("env", {}), **nested}
 
 
 def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
@@ -118,8 +124,6 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
     """Lines saying how many runs and frames `jobs` hold, per learner and observation, and the
     hours they would take at the measured rates (stale finished runs counted as to train under
     `rerun_stale`)."""
-    from marl_arm.bench.reuse import derive_result
-
     trained = [job for job in jobs if job["kind"] == "train"]
     unfinished = [job for job in trained if needs_running(job, rerun_stale)]
     left = [job for job in unfinished
@@ -145,6 +149,9 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
             unknown.append(name)
             speed = "no committed run measured its speed"
         lines.append(f"  {name}: {len(frames)} runs, {sum(frames):,} frames; {speed}")
+    if unknown and len(unknown) == len(groups):
+        lines.append("  total: no estimate: no finished run measured the speed of any of these")
+        return "\n".join(lines)
     total = f"about {hours:.1f} h in one process" + (
         " for the measured part" if unknown else "")
     lines.append(f"  total: {total}; with --workers K about that over K where the machine has "
