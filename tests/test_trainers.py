@@ -117,7 +117,11 @@ def _cli_options(config: TrainConfig) -> list[str]:
     ("dqn", {}), ("vdn", {}),
     # the pixel recipe's random shifts (torch's RNG, checkpointed) and n-step transitions
     ("dqn", dict(obs_type="pixels", model="drq", image_size=32, augment_pad=2, n_steps=3)),
-], ids=["dqn", "vdn", "dqn-pixels-shift-n3"])
+    # the headline's pixel setting on many objects: the resumed process starts with an empty
+    # object cache, and renders the wrist camera's view too
+    ("dqn", dict(object_set="train", obs_type="pixels", model="cnn", image_size=32,
+                 wrist_camera=True, augment_pad=2, n_steps=3)),
+], ids=["dqn", "vdn", "dqn-pixels-shift-n3", "dqn-wrist-camera-training-objects"])
 def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo, changes):
     """Killed after a checkpoint and resumed, a run learns exactly what the uninterrupted one
     does: same counters, same losses, same evaluations, same weights."""
