@@ -151,7 +151,7 @@ def format_report(report: MissReport, limit: int = 10) -> str:
     episodes, seeds = report.missed.shape[1], len(report.seeds)
     on = "its own training set" if report.evaluation == FINAL else report.evaluation
     lines = [f"{report.row!r} on {on}: {episodes} episodes from seed {report.first_seed}, "
-             f"{seeds} seeds", "",
+             f"{seeds} seed{'' if seeds == 1 else 's'}", "",
              "| seed | misses | miss rate |" + (" also missed by the reference |"
                                                if report.reference else ""),
              "|---|---|---|" + ("---|" if report.reference else "")]
