@@ -7,7 +7,7 @@
     marl-arm eval runs/vdn --episodes 100
     marl-arm bench action-space --profile quick     # results/action-space/: table, plots
     marl-arm plot action-space                      # redraw them from runs.jsonl
-    marl-arm misses headline --row ROW --reference scripted   # which episodes each seed misses
+    marl-arm misses action-space --row dqn --reference scripted   # the episodes each seed misses
 """
 from __future__ import annotations
 
