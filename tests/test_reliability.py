@@ -527,3 +527,20 @@ def test_a_run_resumed_under_other_code_records_that_its_code_was_mixed(tmp_path
     Trainer(TrainConfig.from_options(**resumed["train"], out=resumed["run_dir"])).run()
     assert run_job(fresh)["code_hash"] == code_hash("dqn")
     assert run_job(resumed)["code_hash"] == f"mixed:{'0' * 12}+{code_hash('dqn')[:12]}"
+
+
+def test_every_bench_job_runs_in_a_process_of_its_own(tmp_path):
+    """`--workers` starts a fresh process for each job: a run's outcome cannot depend on the
+    jobs its worker ran before. Each job's lock file names the last process that held it."""
+    from marl_arm.bench.runner import _execute_processes
+
+    jobs = [job for job in plan_jobs("joints", "smoke", None, str(tmp_path))
+            if job["kind"] == "baseline"]
+    assert len(jobs) > 2  # more jobs than workers: some would have shared a process
+    for job in jobs:
+        job["episodes"] = 1
+    outcomes = list(_execute_processes(jobs, workers=2, wait_for_holder=True))
+    assert [outcome for _, outcome in outcomes] == [None] * len(jobs)
+    holders = {open(os.path.join(job["run_dir"], LOCK_NAME)).read().split()[1]
+               for job in jobs}
+    assert len(holders) == len(jobs)

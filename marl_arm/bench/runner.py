@@ -293,7 +293,10 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+    # A process of its own for every job: a run's outcome must not depend on which jobs its
+    # worker ran before (decisions.md, "a NaN loss that a fresh process does not
+    # reproduce"), and a pixel run's replay buffer (gigabytes) goes back to the machine with it.
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context, max_tasks_per_child=1,
                              initializer=_exit_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(run_job, job, wait_for_holder): job
                    for job in jobs}
