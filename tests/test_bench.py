@@ -507,6 +507,14 @@ def test_each_run_says_whether_it_was_trained_with_the_current_code():
     reason = stale_reason(meta, fresh + [swapped, row("ppo", "final", None, "ppo")])
     assert reason.startswith("rows vdn, ppo were trained with code ")
     assert "unrecorded" in reason
+    # a long list is cut short and counted; labels holding commas are told apart
+    sweep = [row(f"dqn lr={rate}", "final", None) for rate in range(12)]
+    assert stale_reason(meta, sweep).startswith(
+        "all 12 rows (dqn lr=0, dqn lr=1, dqn lr=2, dqn lr=3, dqn lr=4, dqn lr=5, dqn lr=6, "
+        "dqn lr=7 and 4 more) were trained with code unrecorded")
+    headline = [row("vdn, state, cube", "final", None), row("dqn, image, cube", "final", None)]
+    assert stale_reason(meta, headline).startswith(
+        "rows `vdn, state, cube`, `dqn, image, cube` were trained with code unrecorded")
     # a later invocation's meta carries today's hash; its runs, trained before, carry none
     current_meta = {"code_hash": code_hash(), "git_commit": "abc"}
     assert "recorded no code hash" in stale_reason(current_meta, [row("dqn", "final", None)])
@@ -680,7 +688,7 @@ def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_
 
     _bench(study, tmp_path)
     assert read_result(job) == old
-    assert f"rows {job['label']} were trained with code 000000000000" in \
+    assert f"row `{job['label']}` was trained with code 000000000000" in \
         (tmp_path / study / "table.md").read_text()
     argv = ["bench", study, "--profile", "smoke", "--out", str(tmp_path), "--rerun-stale"]
     kill_cli_when(argv, os.path.join(job["run_dir"], STALE_RESULT_NAME))

@@ -54,10 +54,16 @@ def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> st
         if not other:
             return None
         labels = list(dict.fromkeys(row["label"] for row in other))
+        every = len(labels) == len(dict.fromkeys(row["label"] for row in results))
         was = sorted({(row.get("code_hash") or "unrecorded")[:12] for row in other})
-        return (f"rows {', '.join(labels)} were trained with code {', '.join(was)}, not the "
-                f"current code of their algorithms; rerun them (`--rerun-stale`) to make the "
-                f"table current")
+        if len(labels) == 1:
+            which = f"row {_listed(labels)} was"
+        elif every and len(labels) > LISTED_LABELS:
+            which = f"all {len(labels)} rows ({_listed(labels)}) were"
+        else:
+            which = f"rows {_listed(labels)} were"
+        return (f"{which} trained with code {', '.join(was)}, not the current code of their "
+                f"algorithms; rerun them (`--rerun-stale`) to make the table current")
     trained, current = meta.get("code_hash"), current or code_hash()
     if trained is None:
         return (f"trained at commit {meta.get('git_commit')}, before code hashes were recorded; "
@@ -68,6 +74,18 @@ def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> st
     if results:  # a later invocation's meta hash says nothing of runs that recorded none
         return "its runs recorded no code hash; rerun it to make it current"
     return None
+
+
+LISTED_LABELS = 8  # row labels a stale reason names before it counts the rest
+
+
+def _listed(labels: list[str]) -> str:
+    """`labels` for a sentence: the first `LISTED_LABELS` and a count of the rest, each in
+    backticks where a label holds a comma (`vdn, state, cube`), which would blur the list."""
+    quote = (lambda label: f"`{label}`") if any("," in label for label in labels) else str
+    named = ", ".join(quote(label) for label in labels[:LISTED_LABELS])
+    rest = len(labels) - LISTED_LABELS
+    return named + (f" and {rest} more" if rest > 0 else "")
 
 
 def _study_modules(rows: list[dict] | None) -> set[str] | None:
