@@ -104,6 +104,14 @@ def _bench(args: argparse.Namespace) -> None:
             print(plan_summary(study, jobs, options.profile, options.out,
                                options.rerun_stale))
         return
+    if args.status:
+        from marl_arm.bench import plan_jobs
+        from marl_arm.bench.status import status_summary
+
+        for study in options.studies():
+            jobs = plan_jobs(study, options.profile, options.seeds, options.out, options.rows)
+            print(status_summary(study, jobs, options.profile))
+        return
     diverged = []
     for study in options.studies():  # a study with diverged runs does not stop the next
         try:
@@ -234,6 +242,10 @@ def _add_bench_parsers(commands) -> None:
     bench.add_argument("--plan", action="store_true",
                        help="print the runs and frames it would train, and the hours they "
                             "would take at the speed committed runs measured; run nothing")
+    bench.add_argument("--status", action="store_true",
+                       help="print where each run stands (finished, stale, training with its "
+                            "frames and last evaluation, diverged, interrupted), read from "
+                            "the run directories; run nothing")
     bench.set_defaults(run=_bench)
     plot = commands.add_parser("plot", help="redraw a study's table and plots from its runs.jsonl")
     plot.add_argument("study", help=f"one of {', '.join(studies)}")

@@ -62,6 +62,21 @@ def claim(directory: str | os.PathLike, wait: bool = False, name: str = LOCK_NAM
     return Claim(path)
 
 
+def is_held(path: str) -> bool | None:
+    """Whether some process holds a flock on the lock file at `path`, read from the kernel's
+    lock table (`/proc/locks`), so that asking takes no lock a claimant could trip over; None
+    where that table is not there to read (not Linux)."""
+    try:
+        with open("/proc/locks") as stream:
+            table = stream.read()
+    except OSError:
+        return None
+    stat = os.stat(path)
+    file_id = f"{os.major(stat.st_dev):02x}:{os.minor(stat.st_dev):02x}:{stat.st_ino}"
+    return any(fields[1] == "FLOCK" and file_id in fields
+               for fields in (line.split() for line in table.splitlines()) if len(fields) > 5)
+
+
 def holder_of(path: str) -> str:
     """The holder line written in the lock file at `path` ("an unknown process" if empty)."""
     try:
