@@ -38,14 +38,15 @@ def run_status(job: dict) -> tuple[str, str]:
     lock = os.path.join(run_dir, LOCK_NAME)
     held = os.path.exists(lock) and is_held(lock)
     rows = _metrics_rows(run_dir)
-    if rows and rows[-1]["kind"] == "error":
-        return "diverged", (f"{rows[-1]['error']}; the same command retries it from its last "
-                            f"checkpoint (a seeded divergence comes back)")
     trained = max((row["frames"] for row in rows), default=0)
-    if held:
-        if not trained:
+    diverged = bool(rows) and rows[-1]["kind"] == "error"
+    if held:  # a diverged run held again is being retried from its checkpoint
+        if not trained or diverged:
             return "starting", f"claimed by {holder_of(lock)}"
         return "training", f"{_progress(job, trained, rows)}; {holder_of(lock)}"
+    if diverged:
+        return "diverged", (f"{rows[-1]['error']}; the same command retries it from its last "
+                            f"checkpoint (a seeded divergence comes back)")
     if trained:
         checkpoint = max((row["frames"] for row in rows if row["kind"] == "eval"), default=0)
         return "interrupted", (f"{_progress(job, trained, rows)}; resumes from "
