@@ -20,6 +20,13 @@ TABLE = """# A study
 
 | a second table | is not quoted |
 |---|---|
+
+Verdicts (computed from the runs, `marl_arm/bench/verdicts.py`):
+
+- **claim** (dqn better than random on success): **holds at 5 vs 5 seeds**. P(better) = 1.00.
+- **other claim**: no verdict, rows ['vdn'] not run
+
+A note after them.
 """
 
 
@@ -90,3 +97,18 @@ def test_the_committed_readme_quotes_every_table_as_committed():
     assert {f"results/{study}/table.md" for study in (
         "action-space", "replay", "headline", "pixel-recipe", "pixels",
         "demo/action-space")} <= quoted_files
+
+
+def test_a_verdicts_quote_is_the_harness_lines_word_for_word(tmp_path):
+    readme = ("Findings:\n<!-- quote: results/study/table.md#verdicts -->\n- **claim**: reversed"
+              "\n<!-- /quote -->\nThe prose that reads them.\n")
+    text, changed = sync(readme, str(_repo(tmp_path, readme)))
+    assert changed == ["results/study/table.md#verdicts"]
+    assert text == ("Findings:\n<!-- quote: results/study/table.md#verdicts -->\n"
+                    "- **claim** (dqn better than random on success): **holds at 5 vs 5 seeds**. "
+                    "P(better) = 1.00.\n- **other claim**: no verdict, rows ['vdn'] not run\n"
+                    "<!-- /quote -->\nThe prose that reads them.\n")
+    (tmp_path / "results" / "study" / "table.md").write_text(TABLE.split("Verdicts")[0])
+    with pytest.raises(ValueError, match="quotes the verdicts of results/study/table.md, "
+                                         "which has none"):
+        sync(readme, str(tmp_path))

@@ -42,7 +42,7 @@ def test_a_lower_is_better_score_is_judged_the_right_way_round():
 def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
     line = judge(Finding("claim", "a", "b"),
                  [_group("a", CLEARLY_BETTER), _group("b", CLEARLY_WORSE)])
-    assert "difference X - Y +0.59" in line  # IQM 0.92 - 0.33 (the middle three of five)
+    assert "IQM of a minus b +0.59" in line  # IQM 0.92 - 0.33 (the middle three of five)
     assert "no verdict" in judge(Finding("claim", "a", "c"), [_group("a", CLEARLY_BETTER)])
     note = verdict_note(Finding("kept", "a", "c"), Finding("dropped", "x", "y"))(
         [_group("a", CLEARLY_BETTER)])
@@ -72,10 +72,11 @@ def test_a_run_that_never_converges_counts_as_slower_than_any_that_did():
     fast = _converging("replay", [3, 4, 3, 5, 4])
     never = _converging("no replay", [None, None, 20, None, None])
     line = judge(Finding("sooner", "replay", "no replay", "minutes_to_80"), [fast, never])
-    assert "**holds at 5 vs 5 seeds**" in line and "IQM difference" not in line
+    assert "**holds at 5 vs 5 seeds**" in line and "IQM of" not in line
     line = judge(Finding("sooner", "replay", "no replay", "minutes_to_80"),
                  [fast, _converging("no replay", [9, 8, 9, 10, 12])])
-    assert "**holds" in line and "lower is better" in line and "difference X - Y -5" in line
+    assert "**holds" in line and "lower is better" in line
+    assert "IQM of replay minus no replay -5" in line
 
 
 def test_an_unknown_score_is_refused():

@@ -8,9 +8,11 @@ A quoted table is a block of the README between two comment lines:
 
 and it is the first markdown table of that file, all of its rows; a quote that names columns
 (`<!-- quote: results/headline/table.md; row; success, cube; seeds -->`, separated by "; ")
-keeps those, in that order. `sync` rewrites every block from the files; `marl-arm readme --check`
-says which blocks differ without writing, so a redrawn table cannot leave the README quoting
-its old numbers.
+keeps those, in that order. A quote of `results/<study>/table.md#verdicts` is the list of
+verdict lines the harness computed under the table (`bench/verdicts.py`), word for word, so
+the README states a finding as the data decided it. `sync` rewrites every block from the
+files; `marl-arm readme --check` says which blocks differ without writing, so a redrawn table
+cannot leave the README quoting its old numbers or verdicts.
 """
 from __future__ import annotations
 
@@ -55,15 +57,45 @@ def render(rows: list[list[str]], columns: list[str] | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+VERDICTS = "#verdicts"  # a quote's path suffix: the verdict lines, not the table
+VERDICTS_HEADING = "Verdicts (computed from the runs"  # how the tables introduce them
+
+
+def verdict_lines(markdown: str) -> list[str]:
+    """The bullet lines of the verdicts section of a study's table.md (empty if none)."""
+    lines = markdown.splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith(VERDICTS_HEADING)), None)
+    if start is None:
+        return []
+    bullets = []
+    for line in lines[start + 1:]:
+        if line.startswith("- "):
+            bullets.append(line)
+        elif bullets or line.strip():
+            break
+    return bullets
+
+
 def quoted(spec: str, root: str) -> str:
-    """The block a quote's `spec` ("results/<study>/table.md[; column...]") stands for, read
-    from under `root`."""
+    """The block a quote's `spec` ("results/<study>/table.md[; column...]", or
+    "results/<study>/table.md#verdicts") stands for, read from under `root`."""
     path, *columns = [part.strip() for part in spec.split("; ")]
+    verdicts = path.endswith(VERDICTS)
+    path = path.removesuffix(VERDICTS)
     full = os.path.join(root, path)
     if not os.path.isfile(full):
         raise ValueError(f"the README quotes {path}, which does not exist")
     with open(full) as stream:
-        rows = first_table(stream.read())
+        markdown = stream.read()
+    if verdicts:
+        if columns:
+            raise ValueError(f"the README quotes {path}{VERDICTS} with columns {columns}: "
+                             f"verdicts have none")
+        lines = verdict_lines(markdown)
+        if not lines:
+            raise ValueError(f"the README quotes the verdicts of {path}, which has none")
+        return "\n".join(lines) + "\n"
+    rows = first_table(markdown)
     if not rows:
         raise ValueError(f"the README quotes {path}, which holds no table")
     if any(len(row) != len(rows[0]) for row in rows):

@@ -13,7 +13,7 @@ and its stratified-bootstrap 95% interval:
 
 Below `MIN_SEEDS` runs a side there is no verdict: with one or two runs a side that do not
 overlap the bootstrap interval collapses to [1, 1] whatever the truth. The line also gives the
-difference of IQMs (X - Y) with its interval. A score where lower is better (steps, times) is
+difference of IQMs (x minus y) with its interval. A score where lower is better (steps, times) is
 compared negated, so "X better than Y" reads the same way for every score. A run that never
 reached the point a time is measured at (80% success) counts as slower than every run that did.
 A finding whose rows are missing, or whose runs lack the score (a seed that never succeeded has
@@ -103,8 +103,8 @@ def judge(finding: Finding, groups: list) -> str:
     if np.isfinite(x).all() and np.isfinite(y).all():
         diff, d_low, d_high = iqm_difference(x, y)
         direction = "" if score.higher_is_better else ", lower is better"
-        line += (f"; IQM difference X - Y {diff:+.2f} [{d_low:+.2f}, {d_high:+.2f}]"
-                 f"{direction}")
+        line += (f"; IQM of {finding.x} minus {finding.y} {diff:+.2f} [{d_low:+.2f}, "
+                 f"{d_high:+.2f}]{direction}")
     return line + "."
 
 
