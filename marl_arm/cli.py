@@ -239,10 +239,11 @@ def _add_bench_parsers(commands) -> None:
                        help="also retrain the finished runs trained with other code than their "
                             "algorithm's current code (those a stale table names), each from "
                             "scratch; its old result is kept until the new one is written")
-    bench.add_argument("--plan", action="store_true",
+    looks = bench.add_mutually_exclusive_group()  # each prints instead of running
+    looks.add_argument("--plan", action="store_true",
                        help="print the runs and frames it would train, and the hours they "
                             "would take at the speed committed runs measured; run nothing")
-    bench.add_argument("--status", action="store_true",
+    looks.add_argument("--status", action="store_true",
                        help="print where each run stands (finished, stale, training with its "
                             "frames and last evaluation, diverged, interrupted), read from "
                             "the run directories; run nothing")

@@ -182,6 +182,8 @@ def test_a_study_re_invoked_keeps_the_invocations_before_it(smoke, tmp_path):
     (["bench", "depth", "--seeds", "0"], "seeds must be"),
     (["bench", "depth", "--workers", "0"], "workers must be"),
     (["plot", "replays"], "study must be one of"),
+    (["bench", "depth", "--plan", "--status"], "argument --status: not allowed with argument "
+                                               "--plan"),
 ])
 def test_bad_bench_options_are_refused_before_any_work(tmp_path, capsys, argv, match):
     with pytest.raises(SystemExit) as stop:
