@@ -510,19 +510,19 @@ def test_each_run_says_whether_it_was_trained_with_the_current_code():
     assert reason.startswith("rows vdn, ppo were trained with code ")
     assert "unrecorded" in reason
     # a long list is cut short and counted; labels holding commas are told apart
-    sweep = [row(f"dqn lr={rate}", "final", None) for rate in range(12)]
+    sweep = [row(f"dqn lr={rate}", "final", old) for rate in range(12)]
     assert stale_reason(meta, sweep).startswith(
         "all 12 rows (dqn lr=0, dqn lr=1, dqn lr=2, dqn lr=3, dqn lr=4, dqn lr=5, dqn lr=6, "
-        "dqn lr=7 and 4 more) were trained with code unrecorded")
-    headline = [row("vdn, state, cube", "final", None), row("dqn, image, cube", "final", None)]
+        "dqn lr=7 and 4 more) were trained with code 000000000000")
+    headline = [row("vdn, state, cube", "final", old), row("dqn, image, cube", "final", old)]
     assert stale_reason(meta, headline).startswith(
-        "rows `vdn, state, cube`, `dqn, image, cube` were trained with code unrecorded")
+        "rows `vdn, state, cube`, `dqn, image, cube` were trained with code 000000000000")
     # a later invocation's meta carries today's hash; its runs, trained before, carry none
     current_meta = {"code_hash": code_hash(), "git_commit": "abc"}
     assert "recorded no code hash" in stale_reason(current_meta, [row("dqn", "final", None)])
     assert stale_reason(current_meta, []) is None
     gone = row("gone", "final", "1" * 64, "no-such-algo")  # no longer registered: stale
-    assert stale_reason(meta, fresh + [gone]).startswith("rows gone were trained")
+    assert stale_reason(meta, fresh + [gone]).startswith("row gone was trained")
 
 
 def test_the_code_hash_follows_the_training_code_only(tmp_path, monkeypatch):
@@ -603,7 +603,7 @@ def test_a_table_resumed_across_commits_names_them_and_says_whether_it_is_curren
     stale = redraw(lambda row: "0" * 64 if row.get("algo") == "vdn" else
                    code_hash(row.get("algo") if row["kind"] == "final" else None))
     assert "**Stale**" in stale and "**Current**" not in stale
-    assert "rows vdn, state, cube, vdn, state, training objects were trained" in stale
+    assert "rows `vdn, state, cube`, `vdn, state, training objects` were trained" in stale
 
 
 def test_rows_picks_a_subset_of_a_study_by_label(tmp_path):

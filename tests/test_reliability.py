@@ -18,7 +18,7 @@ import torch
 from conftest import poison_checkpoint
 from marl_arm.bench import BenchOptions, plan_jobs, run_study
 from marl_arm.cli import main as cli_main
-from marl_arm.locks import LOCK_NAME, DirectoryBusy, claim
+from marl_arm.locks import LOCK_NAME, DirectoryBusy, claim, holder_of, is_held
 from marl_arm.trainers import TrainConfig, Trainer
 from marl_arm.trainers.checkpoint import (
     CHECKPOINT_NAME,
@@ -389,15 +389,14 @@ def test_a_killed_worker_process_ends_the_bench_with_one_line(tmp_path):
         bench = subprocess.Popen([sys.executable, "-m", "marl_arm.cli", "bench", "joints",
                                   "--profile", "smoke", "--workers", "2", "--out", str(out)],
                                  stdout=subprocess.DEVNULL, stderr=stderr)
-    deadline, workers = time.monotonic() + 300, []
-    try:  # one worker killed as soon as a run has finished, the other jobs still to come
-        while len(workers) < 2 or not list(out.glob("*/runs/*/*/result.json")):
+    deadline, training = time.monotonic() + 300, None
+    try:  # a worker killed in the middle of its run, once another run has finished
+        while training is None or not list(out.glob("*/runs/*/*/result.json")):
             assert bench.poll() is None and time.monotonic() < deadline
             time.sleep(0.05)
-            workers = [child for child in _children(bench.pid)
-                       if "spawn_main" in " ".join(_cmdline(child))]
+            training = _a_worker_training(out, bench.pid)
         finished = {path: path.read_bytes() for path in out.glob("*/runs/*/*/result.json")}
-        workers[0].kill()
+        training.kill()
         bench.wait(timeout=120)
     finally:
         bench.kill()
@@ -408,6 +407,21 @@ def test_a_killed_worker_process_ends_the_bench_with_one_line(tmp_path):
         "run the same command again" in line
     assert "Traceback" not in err
     assert all(path.read_bytes() == data for path, data in finished.items())
+
+
+def _a_worker_training(out, bench_pid: int):
+    """A worker process of the bench at `bench_pid` that holds an unfinished run under `out`
+    (each job has a process of its own, so a worker that has just finished one is on its way
+    out), or None."""
+    workers = {child.pid: child for child in _children(bench_pid)
+               if "spawn_main" in " ".join(_cmdline(child))}
+    for lock in out.glob(f"*/runs/*/*/{LOCK_NAME}"):
+        if (lock.parent / "result.json").exists() or not is_held(str(lock)):
+            continue
+        pid = int(holder_of(str(lock)).split()[1])  # "pid N on HOST (...)"
+        if pid in workers:
+            return workers[pid]
+    return None
 
 
 def _children(pid: int) -> list:
