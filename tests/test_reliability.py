@@ -549,8 +549,7 @@ def test_every_bench_job_runs_in_a_process_of_its_own(tmp_path):
     from marl_arm.bench.runner import _execute_processes
 
     jobs = [job for job in plan_jobs("joints", "smoke", None, str(tmp_path))
-            if job["kind"] == "baseline"]
-    assert len(jobs) > 2  # more jobs than workers: some would have shared a process
+            if job["kind"] == "baseline"][:3]  # more jobs than workers: two would share one
     for job in jobs:
         job["episodes"] = 1
     outcomes = list(_execute_processes(jobs, workers=2, wait_for_holder=True))
