@@ -63,8 +63,8 @@ def test_each_run_is_finished_stale_training_diverged_interrupted_or_not_started
     assert run_status(stale) == ("stale", "trained with code 000000000000; --rerun-stale "
                                           "retrains it")
     assert run_status(training) == ("interrupted", "150 of 200 frames (75%), last evaluation "
-                                                   "0.25 at frame 100, about 0 min left at "
-                                                   "10.0 frames/s; resumes from its checkpoint "
+                                                   "0.25 at frame 100, under a minute left "
+                                                   "at 10.0 frames/s; resumes from its checkpoint "
                                                    "at frame 100")
     assert run_status(diverged)[0] == "diverged"
     lines = summary.splitlines()

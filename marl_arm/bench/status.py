@@ -80,7 +80,9 @@ def _progress(job: dict, trained: int, rows: list[dict]) -> str:
                  f"{evals[-1]['frames']:,}")
     fps = next((row["fps"] for row in reversed(rows) if row.get("fps")), None)
     if fps and trained < frames:
-        text += f", about {(frames - trained) / fps / 60:.0f} min left at {fps:.1f} frames/s"
+        minutes = (frames - trained) / fps / 60
+        left = f"about {minutes:.0f} min" if minutes >= 1 else "under a minute"
+        text += f", {left} left at {fps:.1f} frames/s"
     return text
 
 
