@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 
 from marl_arm.demo import DemoConfig, run_demo
@@ -94,7 +95,7 @@ def _bench(args: argparse.Namespace) -> None:
                            workers=args.workers, ray_address=args.ray_address, out=args.out,
                            rows=tuple(args.rows) if args.rows else None,
                            rerun_stale=args.rerun_stale)
-    command = "marl-arm " + " ".join(args.argv)
+    command = shlex.join(["marl-arm", *args.argv])  # pastes back into a shell
     if args.plan:
         from marl_arm.bench import plan_jobs
         from marl_arm.bench.estimate import plan_summary

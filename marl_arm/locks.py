@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import shlex
 import socket
 import sys
 import time
@@ -87,7 +88,7 @@ def holder_of(path: str) -> str:
 
 
 def _holder_line() -> str:
-    command = " ".join([os.path.basename(sys.argv[0]), *sys.argv[1:]]) if sys.argv else "python"
+    command = shlex.join([os.path.basename(sys.argv[0]), *sys.argv[1:]]) if sys.argv else "python"
     return (f"pid {os.getpid()} on {socket.gethostname()} ({command}), since "
             f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n")
 

@@ -583,10 +583,14 @@ def test_a_table_resumed_across_commits_names_them_and_says_whether_it_is_curren
 
     study_dir = tmp_path / "headline"
     study_dir.mkdir()
-    shutil.copy(os.path.join(REPO, "results", "headline", "meta.json"), study_dir)
-    meta = json.loads((study_dir / "meta.json").read_text())
-    commits = [invocation["git_commit"] for invocation in meta["invocations"]]
-    assert len(set(commits)) == 3
+    # The committed headline's meta, its history made three invocations at three commits (the
+    # committed history grows as the headline is retrained; this test must not follow it).
+    meta = json.loads(open(os.path.join(REPO, "results", "headline", "meta.json")).read())
+    commits = [digit * 40 for digit in "abc"]
+    meta["invocations"] = [{**meta["invocations"][0], "git_commit": commit}
+                           for commit in commits]
+    meta.pop("superseded_invocations", None)
+    (study_dir / "meta.json").write_text(json.dumps(meta))
     rows = [json.loads(line) for line in
             open(os.path.join(REPO, "results", "headline", "runs.jsonl"))]
 
