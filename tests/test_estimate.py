@@ -99,3 +99,25 @@ def test_bench_plan_trains_nothing(tmp_path, capsys):
     cli_main(["bench", "replay", "--profile", "smoke", "--out", str(tmp_path), "--plan"])
     assert "replay (smoke): 4 of 4 training runs to train" in capsys.readouterr().out
     assert not (tmp_path / "replay").exists()
+
+
+def test_runs_of_the_current_code_price_the_plan_before_stale_ones(tmp_path, monkeypatch):
+    """Two finished dqn runs at 100 frames/s trained with older code and one at 400 with the
+    current code: the plan prices at 400 (older trainers do not say what the current ones
+    cost); with no current run, at the stale runs' median."""
+    from marl_arm.provenance import code_hash
+
+    monkeypatch.setattr("marl_arm.bench.estimate.COMMITTED_RESULTS", str(tmp_path / "none"))
+    train = next(job["train"] for job in plan_jobs("replay", "smoke", 1, str(tmp_path))
+                 if job["kind"] == "train")
+    _committed_study(tmp_path, {"old": train, "new": train}, {"old": (100.0, 100.0),
+                                                              "new": (400.0,)})
+    runs = tmp_path / "done" / "runs" / "quick"
+    for run, trained_with in (("old-seed0", "0" * 64), ("old-seed1", "0" * 64),
+                              ("new-seed0", code_hash("dqn"))):
+        result = json.loads((runs / run / "result.json").read_text())
+        (runs / run / "result.json").write_text(json.dumps({**result,
+                                                            "code_hash": trained_with}))
+    assert list(measured_rates(str(tmp_path)).values()) == [(400.0, 1)]
+    (runs / "new-seed0" / "result.json").unlink()
+    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 2)]

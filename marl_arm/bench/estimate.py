@@ -6,11 +6,11 @@ divides each other unfinished run's frames by the training frames per second tha
 runs of the same learner (algorithm and minibatch size) in the same setting (observation,
 model, precision, camera switches) measured (each `result.json` under `<out>/*/runs/`, else
 under the repository's `results/`: its frames over its training wall clock; the median over
-runs), so it speaks for the machine those runs were trained on, leaves out the final
-evaluations, and counts a study's runs as they land, before its table is written. A
-learner not yet measured in a setting is estimated from its rate in another and the ratio of
-the two settings' rates for a learner measured in both; one with neither is named as such,
-not guessed.
+runs, those trained with the current code where there are any), so it speaks for the machine
+those runs were trained on, leaves out the final evaluations, and counts a study's runs as they
+land, before its table is written. A learner not yet measured in a setting is estimated from
+its rate in another and the ratio of the two settings' rates for a learner measured in both;
+one with neither is named as such, not guessed.
 """
 from __future__ import annotations
 
@@ -72,16 +72,23 @@ def _describe(key: tuple) -> str:
 def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
     """`_key` -> (median training frames/s, runs measured) over the finished runs under `out`
     (`<out>/<study>/runs/<profile>/<run>/result.json`; a result taken from another study's run
-    counts once, as that run)."""
-    rates: dict = defaultdict(list)
+    counts once, as that run). Where some runs of a key were trained with their algorithm's
+    current code, only theirs count: a rate measured under older trainers does not say what
+    the current ones cost."""
+    rates: dict = defaultdict(lambda: {True: [], False: []})  # key -> current? -> frames/s
     pattern = os.path.join(out, "*", "runs", "*", "*", RESULT_NAME)
     for path in sorted(glob.glob(pattern)):
         with open(path) as stream:
             result = json.load(stream)
         if result.get("train_wall_s") and "config" in result and DERIVED_FROM not in result:
-            rates[_key(_flat_options(result["config"]))].append(
-                result["frames"] / result["train_wall_s"])
-    return {key: (float(np.median(values)), len(values)) for key, values in rates.items()}
+            options = _flat_options(result["config"])
+            current = result.get("code_hash") == process_code_hash(options["algo"])
+            rates[_key(options)][current].append(result["frames"] / result["train_wall_s"])
+    medians = {}
+    for key, by_code in rates.items():
+        values = by_code[True] or by_code[False]
+        medians[key] = (float(np.median(values)), len(values))
+    return medians
 
 
 def _flat_options(config: dict) -> dict:
