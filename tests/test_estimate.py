@@ -28,12 +28,12 @@ def test_the_plan_prices_runs_at_the_speed_committed_runs_measured(tmp_path, mon
     dqn = next(job["train"] for job in jobs if job["kind"] == "train")
     _committed_study(tmp_path, {"dqn": dqn}, {"dqn": (100.0, 200.0)})
     assert measured_rates(str(tmp_path)) == {
-        (("dqn", 16), ("state", "mlp", "float32", False, False)): (150.0, 2)}
+        (("dqn", 16), ("state", "mlp", "float32", False, False)): (150.0, 2, False)}
     summary = plan_summary("replay", jobs, "smoke", str(tmp_path))
     assert summary.splitlines()[0].startswith("replay (smoke): 4 of 4 training runs to train "
                                               "(800 frames;")
     assert ("dqn at batch 16, state, mlp, float32: 4 runs, 800 frames; 150.0 frames/s measured "
-            "over 2 committed runs") in summary
+            "over 2 committed runs, trained with older code") in summary
     jobs = plan_jobs("pixel-recipe", "smoke", 1, str(tmp_path))
     summary = plan_summary("pixel-recipe", jobs, "smoke", str(tmp_path))
     assert "no committed run measured its speed" in summary
@@ -52,7 +52,7 @@ def test_a_taken_result_and_a_baseline_are_not_measurements(tmp_path):
     baseline = tmp_path / "done" / "runs" / "quick" / "baseline-scripted" / "result.json"
     baseline.parent.mkdir()
     baseline.write_text(json.dumps({"final": {"success_rate": 0.9}}))
-    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 1)]
+    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 1, False)]
 
 
 def test_a_learner_unmeasured_in_a_setting_is_priced_by_another_learners_ratio(tmp_path,
@@ -118,6 +118,6 @@ def test_runs_of_the_current_code_price_the_plan_before_stale_ones(tmp_path, mon
         result = json.loads((runs / run / "result.json").read_text())
         (runs / run / "result.json").write_text(json.dumps({**result,
                                                             "code_hash": trained_with}))
-    assert list(measured_rates(str(tmp_path)).values()) == [(400.0, 1)]
+    assert list(measured_rates(str(tmp_path)).values()) == [(400.0, 1, True)]
     (runs / "new-seed0" / "result.json").unlink()
-    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 2)]
+    assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 2, False)]

@@ -19,6 +19,7 @@ import glob
 import json
 import os
 from collections import defaultdict
+from typing import NamedTuple
 
 import numpy as np
 
@@ -69,8 +70,16 @@ def _describe(key: tuple) -> str:
     return f"{_describe_learner(learner)}, {_describe_setting(setting)}"
 
 
-def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
-    """`_key` -> (median training frames/s, runs measured) over the finished runs under `out`
+class Rate(NamedTuple):
+    """What the finished runs of one `_key` measured."""
+
+    frames_per_s: float  # the median over the runs
+    runs: int
+    current: bool  # the runs were trained with their algorithm's current code
+
+
+def measured_rates(out: str) -> dict[tuple, Rate]:
+    """`_key` -> its `Rate` over the finished runs under `out`
     (`<out>/<study>/runs/<profile>/<run>/result.json`; a result taken from another study's run
     counts once, as that run). Where some runs of a key were trained with their algorithm's
     current code, only theirs count: a rate measured under older trainers does not say what
@@ -84,11 +93,12 @@ def measured_rates(out: str) -> dict[tuple, tuple[float, int]]:
             options = _flat_options(result["config"])
             current = result.get("code_hash") == process_code_hash(options["algo"])
             rates[_key(options)][current].append(result["frames"] / result["train_wall_s"])
-    medians = {}
+    measured = {}
     for key, by_code in rates.items():
-        values = by_code[True] or by_code[False]
-        medians[key] = (float(np.median(values)), len(values))
-    return medians
+        current = bool(by_code[True])
+        values = by_code[current]
+        measured[key] = Rate(float(np.median(values)), len(values), current)
+    return measured
 
 
 def _flat_options(config: dict) -> dict:
@@ -105,12 +115,13 @@ def _rate(key: tuple, rates: dict) -> tuple[float | None, str]:
     behind it); (None, "") when neither exists. A learner is an algorithm at one batch size:
     no rate is carried from one batch size to another."""
     if key in rates:
-        rate, runs = rates[key]
-        return rate, f"measured over {runs} committed runs"
+        rate = rates[key]
+        older = "" if rate.current else ", trained with older code"
+        return rate.frames_per_s, f"measured over {rate.runs} committed runs{older}"
     learner, setting = key
     references = sorted({measured[0] for measured in rates} - {learner})
     candidates = []
-    for (other_learner, other_setting), (own_rate, own_runs) in rates.items():
+    for (other_learner, other_setting), (own_rate, own_runs, _) in rates.items():
         if other_learner != learner:
             continue
         for reference in references:
@@ -139,8 +150,11 @@ def plan_summary(study: str, jobs: list[dict], profile: str, out: str,
     groups: dict = defaultdict(list)
     for job in left:
         groups[_key(job["train"])].append(job["train"]["frames"])
-    # this --out's measurements first, the committed ones where it has none
-    rates = {**measured_rates(COMMITTED_RESULTS), **measured_rates(out)}
+    # this --out's measurements first, the committed ones where it has none or only older code's
+    rates = measured_rates(COMMITTED_RESULTS)
+    for key, rate in measured_rates(out).items():
+        if rate.current or not rates.get(key, rate).current:
+            rates[key] = rate
     lines = [f"{study} ({profile}): {len(left)} of {len(trained)} training runs to train "
              f"({sum(sum(f) for f in groups.values()):,} frames; a run in flight counted whole)"
              + (f", {taken} more taken from other studies' finished runs" if taken else "")
