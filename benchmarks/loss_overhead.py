@@ -38,79 +38,94 @@ ALGOS = ("dqn", "vdn")  # the Q-learners whose update `plain_update` writes out
 ROLLOUT_STEPS = 100  # per env: 400 transitions of the real task to sample minibatches from
 
 
-def plain_update(agent, optimizer, minibatch):
-    """A function running the update `agent.update` makes, in plain torch, on copies of its Q
-    network and target, with an optimizer like `optimizer`; it first checks that its loss on
-    `minibatch` is the learner's."""
-    import torch
+class PlainUpdate:
+    """The update `agent.update` makes, written in plain torch on copies of its Q network and
+    target (`network`, `target`), with an optimizer like `optimizer`, on one `minibatch`.
+    Built only where its loss on the minibatch is the learner's (AssertionError otherwise)."""
 
-    from marl_arm.trainers.algorithms.q_learning import GRADIENT_CLIP_NORM
+    def __init__(self, agent, optimizer, minibatch):
+        import torch
 
-    config, keys = agent.config, agent.keys
-    network = copy.deepcopy(agent.policy[0].module)
-    target = copy.deepcopy(network).requires_grad_(False)
-    parameters = list(network.parameters())
-    plain_optimizer = torch.optim.Adam(parameters, lr=optimizer.defaults["lr"], fused=True)
-    inputs = [minibatch[key] for key in keys.inputs]
-    next_inputs = [minibatch["next", key] for key in keys.inputs]
-    action = minibatch[keys.action].unsqueeze(-1)
-    reward = minibatch["next", "reward"].squeeze(-1)
-    alive = (~minibatch["next", "terminated"]).squeeze(-1).float()
-    joint = agent.face == "joint"  # vdn: per-joint values, summed as its mixer does
-    period, updates = config.algorithm.target_update_period, [0]
-    if not period:
-        raise ValueError("the plain update copies its target at target_update_period; the "
-                         "training default must set one")
-
-    def loss() -> torch.Tensor:
+        config, keys = agent.config, agent.keys
+        self.network = copy.deepcopy(agent.policy[0].module)
+        self.target = copy.deepcopy(self.network).requires_grad_(False)
+        self.parameters = list(self.network.parameters())
+        self.optimizer = torch.optim.Adam(self.parameters, lr=optimizer.defaults["lr"],
+                                          fused=True)
+        self.inputs = [minibatch[key] for key in keys.inputs]
+        self.next_inputs = [minibatch["next", key] for key in keys.inputs]
+        self.action = minibatch[keys.action].unsqueeze(-1)
+        self.reward = minibatch["next", "reward"].squeeze(-1)
+        self.alive = (~minibatch["next", "terminated"]).squeeze(-1).float()
+        self.gamma = config.gamma
+        self.joint = agent.face == "joint"  # vdn: per-joint values, summed as its mixer does
+        self.period, self.updates = config.algorithm.target_update_period, 0
+        if not self.period:
+            raise ValueError("the plain update copies its target at target_update_period; "
+                             "the training default must set one")
         with torch.no_grad():
-            best = network(*next_inputs).argmax(-1, keepdim=True)
-            next_value = target(*next_inputs).gather(-1, best).squeeze(-1)
-            next_value = next_value.sum(-1) if joint else next_value
-            value_target = reward + config.gamma * alive * next_value
-        value = network(*inputs).gather(-1, action).squeeze(-1)
-        value = value.sum(-1) if joint else value
+            learners, own = float(agent.loss(minibatch.clone())["loss"]), float(self.loss())
+        if abs(own - learners) > 1e-5 * max(1.0, abs(learners)):
+            raise AssertionError(f"the plain update's loss {own} is not the learner's "
+                                 f"{learners}: it would time other arithmetic")
+
+    def loss(self):
+        """The double-Q Huber TD loss of the minibatch (a scalar tensor)."""
+        import torch
+
+        with torch.no_grad():
+            best = self.network(*self.next_inputs).argmax(-1, keepdim=True)
+            next_value = self.target(*self.next_inputs).gather(-1, best).squeeze(-1)
+            next_value = next_value.sum(-1) if self.joint else next_value
+            value_target = self.reward + self.gamma * self.alive * next_value
+        value = self.network(*self.inputs).gather(-1, self.action).squeeze(-1)
+        value = value.sum(-1) if self.joint else value
         return torch.nn.functional.smooth_l1_loss(value, value_target)
 
-    learners = float(agent.loss(minibatch.clone())["loss"])
-    if abs(float(loss()) - learners) > 1e-5 * max(1.0, abs(learners)):
-        raise AssertionError(f"the plain update's loss {float(loss())} is not the learner's "
-                             f"{learners}: it would time other arithmetic")
+    def __call__(self) -> None:
+        import torch
 
-    def update() -> None:
-        plain_optimizer.zero_grad()
-        loss().backward()
-        torch.nn.utils.clip_grad_norm_(parameters, GRADIENT_CLIP_NORM)
-        plain_optimizer.step()
-        updates[0] += 1
-        if updates[0] % period == 0:
-            target.load_state_dict(network.state_dict())
-    return update
+        from marl_arm.trainers.algorithms.q_learning import GRADIENT_CLIP_NORM
+
+        self.optimizer.zero_grad()
+        self.loss().backward()
+        torch.nn.utils.clip_grad_norm_(self.parameters, GRADIENT_CLIP_NORM)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % self.period == 0:
+            self.target.load_state_dict(self.network.state_dict())
 
 
-def measure(algo: str, rounds: int) -> dict:
-    """Median milliseconds of each of `ROWS` for `algo` (one of `ALGOS`) over `rounds`
-    interleaved rounds."""
+def learner(algo: str, out: str):
+    """(agent, optimizer, minibatch): `algo`'s learner at the training defaults as a run builds
+    it (run directory `out`), its fused Adam, and a minibatch of its buffer, filled from
+    `ROLLOUT_STEPS` steps of its envs under its collection policy."""
     import torch
 
     from marl_arm.trainers import TrainConfig
     from marl_arm.trainers.batched_env import ArmGraspBatchEnv
     from marl_arm.trainers.trainer import build_agent, use_torch_threads
 
+    config = TrainConfig.from_options(algo=algo, out=out)
+    use_torch_threads(config)
+    torch.manual_seed(0)
+    agent = build_agent(config)
+    env = ArmGraspBatchEnv(config.face, config.env, list(range(config.num_envs)),
+                           with_state=agent.collects_state(config))
+    data = env.rollout(ROLLOUT_STEPS, agent.collector_policy, break_when_any_done=False)
+    env.close()
+    agent.buffer.extend(agent.process_batch(data).reshape(-1))
+    optimizer = torch.optim.Adam(agent.loss.parameters(), lr=config.lr, fused=True)
+    return agent, optimizer, agent.buffer.sample()
+
+
+def measure(algo: str, rounds: int) -> dict:
+    """Median milliseconds of each of `ROWS` for `algo` (one of `ALGOS`) over `rounds`
+    interleaved rounds."""
     with tempfile.TemporaryDirectory() as scratch:
-        config = TrainConfig.from_options(algo=algo, out=scratch)
-        use_torch_threads(config)
-        torch.manual_seed(0)
-        agent = build_agent(config)
-        env = ArmGraspBatchEnv(config.face, config.env, list(range(config.num_envs)),
-                               with_state=agent.collects_state(config))
-        data = env.rollout(ROLLOUT_STEPS, agent.collector_policy, break_when_any_done=False)
-        env.close()
-        agent.buffer.extend(agent.process_batch(data).reshape(-1))
-        optimizer = torch.optim.Adam(agent.loss.parameters(), lr=config.lr, fused=True)
-        minibatch = agent.buffer.sample()
+        agent, optimizer, minibatch = learner(algo, scratch)
         functions = {"learner": lambda: agent.update(minibatch, optimizer),
-                     "plain torch": plain_update(agent, optimizer, minibatch),
+                     "plain torch": PlainUpdate(agent, optimizer, minibatch),
                      "sample": agent.buffer.sample}
         for function in functions.values():  # warm-up
             function()
@@ -120,7 +135,7 @@ def measure(algo: str, rounds: int) -> dict:
                 start = time.perf_counter()
                 function()
                 times[row].append(1000 * (time.perf_counter() - start))
-    return {"algo": algo, "batch_size": config.batch_size,
+    return {"algo": algo, "batch_size": agent.config.batch_size,
             **{f"{row} ms": statistics.median(values) for row, values in times.items()}}
 
 
