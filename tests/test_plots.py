@@ -127,6 +127,18 @@ def test_panels_against_draws_one_panel_per_learner_and_stars_the_marked_point(t
         assert len(stars) == 1
         assert stars[0].get_xdata().tolist() == [x]
         assert stars[0].get_ydata().tolist() == pytest.approx([y])
+    # one success axis for both panels, from a tenth below the lowest interval (0.2) to 1
+    assert axes["dqn"].get_ylim() == axes["vdn"].get_ylim() == pytest.approx((0.1, 1.02))
+
+
+@pytest.mark.parametrize("lowest,floor", [(0.93, 0.7), (0.55, 0.4), (0.05, -0.02)])
+def test_the_sweeps_success_axis_starts_below_its_lowest_interval(lowest, floor):
+    """Points near 1.0 get an axis from 0.7 (the 80% line in view), not from 0."""
+    line = plots.Line(x=np.array([1.0, 2.0]), success=np.array([[0.99, 0.97, 1.0],
+                                                                [0.95, lowest, 0.98]]),
+                      frames_to=np.array([1.0, 1.0]), reached=np.array([3, 3]),
+                      seeds=np.array([3, 3]), budget=np.array([4000.0, 4000.0]))
+    assert plots._success_floor([line]) == pytest.approx(floor)
 
 
 def test_learning_curves_past_the_legible_count_get_one_panel_per_learner(tmp_path,

@@ -316,6 +316,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
             gridspec_kw={"height_ratios": [2.2, 1] * rows})
         stars = marked(groups) if marked else {}
         colours = plt.get_cmap("tab10")
+        floor = _success_floor(lines(groups, x_column, series_column).values())
         for k, facet in enumerate(facets):
             above, below = axes[2 * (k // columns), k % columns], \
                 axes[2 * (k // columns) + 1, k % columns]
@@ -337,7 +338,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
                                markeredgecolor="black", linestyle="none")
             _draw_scripted(above, groups, x_column)
             _draw_targets(above, CONVERGED_LINE)
-            above.set_ylim(-0.02, 1.02)
+            above.set_ylim(floor, 1.02)
             above.set_title(str(facet), fontsize=10)
             above.legend(handles=handles, fontsize=7, loc="lower right")
             budget = _draw_budget(below, found, label=False)
@@ -374,6 +375,14 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
                          "over the seeds that did (did/run)", title_fontsize=8)
         return _save(figure, path, title)
     return draw
+
+
+def _success_floor(found) -> float:
+    """The lower end of a success axis shared by panels of `found` lines: a tenth below their
+    lowest interval, never above 0.7 (the 80% line stays in view) nor below -0.02, so that
+    points within a few hundredths of each other near 1.0 are told apart."""
+    lowest = min((float(np.nanmin(line.success[:, 1])) for line in found), default=0.0)
+    return max(-0.02, min(0.7, np.floor(10 * lowest) / 10 - 0.1))
 
 
 def _draw_frames(axis, line: Line, colour, above: float) -> None:
