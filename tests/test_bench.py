@@ -709,6 +709,32 @@ def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_
     assert "**Current**" in (tmp_path / study / "table.md").read_text()
 
 
+def test_rerun_stale_retrains_a_run_another_invocation_finished_with_other_code_meanwhile(
+        smoke, tmp_path, monkeypatch):
+    """A run unfinished when `--rerun-stale` planned is finished meanwhile by another
+    invocation running other code (this one waited for its claim): once this one holds it, it
+    is retrained with today's code, not taken as finished."""
+    import marl_arm.bench.runner as runner
+    from marl_arm.atomic import write_json_atomic
+    from marl_arm.bench.jobs import read_result
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    job = next(j for j in plan_jobs(study, "smoke", None, str(tmp_path)) if j["kind"] == "train")
+    finished_elsewhere = {**read_result(job), "code_hash": "0" * 64}
+    shutil.rmtree(job["run_dir"])  # unfinished when this invocation plans
+    execute = runner._execute
+
+    def finished_by_another_invocation(pending, *args):
+        write_json_atomic(os.path.join(job["run_dir"], "result.json"), finished_elsewhere)
+        return execute(pending, *args)
+
+    monkeypatch.setattr(runner, "_execute", finished_by_another_invocation)
+    _bench(study, tmp_path, rerun_stale=True)
+    assert read_result(job)["code_hash"] == code_hash(job["train"]["algo"])
+    assert "**Current**" in (tmp_path / study / "table.md").read_text()
+
+
 def test_rerun_stale_retrains_a_stale_run_of_another_config_and_refuses_a_current_one(
         smoke, tmp_path):
     """A row whose configuration changed (the sweep it reads its picks from was rerun) over

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 from marl_arm.bench import plan_jobs
 from marl_arm.bench.estimate import measured_rates, plan_summary
@@ -121,3 +122,27 @@ def test_runs_of_the_current_code_price_the_plan_before_stale_ones(tmp_path, mon
     assert list(measured_rates(str(tmp_path)).values()) == [(400.0, 1, True)]
     (runs / "new-seed0" / "result.json").unlink()
     assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 2, False)]
+
+
+def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path):
+    """A torn or hand-broken `result.json` stops `--plan` with its path; one moved aside by
+    another invocation's `--rerun-stale` after the listing is not a measurement."""
+    import pytest
+
+    from marl_arm.bench.jobs import finished_result, read_result
+
+    job = next(job for job in plan_jobs("replay", "smoke", 1, str(tmp_path))
+               if job["kind"] == "train")
+    _committed_study(tmp_path, {"dqn": job["train"]}, {"dqn": (100.0,)})
+    broken = tmp_path / "done" / "runs" / "quick" / "dqn-seed0" / "result.json"
+    broken.write_text('{"config": ')
+    with pytest.raises(ValueError, match=f"{broken} is not a readable result"):
+        measured_rates(str(tmp_path))
+    broken.unlink()
+    assert measured_rates(str(tmp_path)) == {}
+    assert finished_result(job) is None  # never ran
+    os.makedirs(job["run_dir"])
+    with open(os.path.join(job["run_dir"], "result.json"), "w") as stream:
+        stream.write("not json")
+    with pytest.raises(ValueError, match="result.json is not a readable result"):
+        read_result(job)

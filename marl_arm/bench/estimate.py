@@ -87,8 +87,13 @@ def measured_rates(out: str) -> dict[tuple, Rate]:
     rates: dict = defaultdict(lambda: {True: [], False: []})  # key -> current? -> frames/s
     pattern = os.path.join(out, "*", "runs", "*", "*", RESULT_NAME)
     for path in sorted(glob.glob(pattern)):
-        with open(path) as stream:
-            result = json.load(stream)
+        try:
+            with open(path) as stream:
+                result = json.load(stream)
+        except FileNotFoundError:  # moved aside by another invocation's --rerun-stale
+            continue
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path} is not a readable result ({error})") from error
         if result.get("train_wall_s") and "config" in result and DERIVED_FROM not in result:
             options = _flat_options(result["config"])
             current = result.get("code_hash") == process_code_hash(options["algo"])

@@ -33,7 +33,14 @@ def is_finished(job: dict) -> bool:
 def is_stale(job: dict) -> bool:
     """Whether `job` finished with other training code than its algorithm's current code (or
     with none recorded): the runs a stale table names (`marl_arm.bench.freshness`)."""
-    return is_finished(job) and read_result(job).get("code_hash") != process_code_hash(
+    result = finished_result(job)
+    return result is not None and trained_with_other_code(job, result)
+
+
+def trained_with_other_code(job: dict, result: dict) -> bool:
+    """Whether `job`'s `result` records other training code than its algorithm's current
+    code, or none."""
+    return result.get("code_hash") != process_code_hash(
         job["train"]["algo"] if job["kind"] == "train" else None)
 
 
@@ -114,8 +121,23 @@ def _differences(stored: dict, wanted: dict, prefix: str = ""):
 
 
 def read_result(job: dict) -> dict:
-    with open(result_path(job)) as stream:
-        return json.load(stream)
+    """`job`'s `result.json` (FileNotFoundError without one); one that is not JSON is named."""
+    path = result_path(job)
+    with open(path) as stream:
+        try:
+            return json.load(stream)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path} is not a readable result ({error}); move it aside "
+                             f"and run the study again to retrain the run") from error
+
+
+def finished_result(job: dict) -> dict | None:
+    """`job`'s result, or None when it has none: not finished, or its result moved aside
+    between a look and the read (another invocation's `--rerun-stale` retiring it)."""
+    try:
+        return read_result(job)
+    except FileNotFoundError:
+        return None
 
 
 def run_job(job: dict, wait: bool = True) -> dict:

@@ -20,7 +20,7 @@ import json
 import os
 
 from marl_arm.atomic import json_safe, write_text_atomic
-from marl_arm.bench.jobs import is_finished, read_result
+from marl_arm.bench.jobs import finished_result
 
 RUNS_NAME = "runs.jsonl"
 PARTIAL_RUNS_NAME = "runs.partial.jsonl"  # the rows so far of an invocation in flight
@@ -51,9 +51,10 @@ def job_rows(job: dict, result: dict) -> list[dict]:
 def write_runs(study_dir: str, jobs: list[dict], name: str = RUNS_NAME) -> str:
     """Rewrite `study_dir/<name>` from the finished `jobs` (atomically); returns its path."""
     lines = []
-    for job in filter(is_finished, jobs):
-        lines += [json.dumps(json_safe(row), sort_keys=True, allow_nan=False)
-                  for row in job_rows(job, read_result(job))]
+    for job, result in ((job, finished_result(job)) for job in jobs):
+        if result is not None:
+            lines += [json.dumps(json_safe(row), sort_keys=True, allow_nan=False)
+                      for row in job_rows(job, result)]
     path = os.path.join(study_dir, name)
     write_text_atomic(path, "".join(line + "\n" for line in lines))
     return path

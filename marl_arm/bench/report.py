@@ -104,10 +104,11 @@ def _previous_invocations(meta_path: str, profile: str, budget: dict,
 
 def _run_hashes(jobs: list[dict]) -> list[tuple[str | None, str | None]]:
     """(algo, or None for a baseline; the code hash its result recorded) of each finished job."""
-    from marl_arm.bench.jobs import is_finished, read_result
+    from marl_arm.bench.jobs import finished_result
 
-    return [(job["train"]["algo"] if job["kind"] == "train" else None,
-             read_result(job).get("code_hash")) for job in jobs if is_finished(job)]
+    results = ((job, finished_result(job)) for job in jobs)
+    return [(job["train"]["algo"] if job["kind"] == "train" else None, result.get("code_hash"))
+            for job, result in results if result is not None]
 
 
 def _commits(meta: dict) -> str:

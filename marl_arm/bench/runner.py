@@ -31,6 +31,7 @@ from marl_arm.bench.jobs import (
     is_finished,
     is_stale,
     needs_running,
+    process_code_hash,
     run_job,
 )
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
@@ -142,8 +143,12 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     _refuse_changed_configs(jobs, options.rerun_stale)
     study_dir = os.path.join(options.out, study_name)
     os.makedirs(study_dir, exist_ok=True)
-    pending = [{**job, "rerun_stale": True} if is_finished(job) else job
+    # every pending job carries the flag: one another invocation finishes with other code
+    # while this one waits for it is retrained too, once this one holds it
+    pending = [{**job, "rerun_stale": options.rerun_stale}
                for job in jobs if needs_running(job, options.rerun_stale)]
+    for algo in {job["train"]["algo"] for job in pending if job["kind"] == "train"} | {None}:
+        process_code_hash(algo)  # the code as it is now, not as a later checkout leaves it
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
@@ -218,10 +223,10 @@ def _table_jobs(study_name: str, options: BenchOptions, jobs: list[dict]) -> lis
 
 def _was_derived(job: dict) -> bool:
     """Whether a finished job's result was taken from another study's run (`bench.reuse`)."""
-    from marl_arm.bench.jobs import read_result
+    from marl_arm.bench.jobs import finished_result
     from marl_arm.bench.reuse import DERIVED_FROM
 
-    return is_finished(job) and DERIVED_FROM in read_result(job)
+    return DERIVED_FROM in (finished_result(job) or {})
 
 
 def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:
@@ -300,16 +305,34 @@ def _execute_processes(jobs: list[dict], workers: int, wait_for_holder: bool):
                              initializer=_exit_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(run_job, job, wait_for_holder): job
                    for job in jobs}
-        while futures:
-            done, _ = wait(futures, return_when=FIRST_COMPLETED)
-            for future in done:
-                try:
-                    outcome = _outcome(future.result)
-                except BrokenProcessPool as error:  # every job of the pool fails with it
-                    raise WorkerDied("a worker process ended abruptly (killed, or out of "
-                                     "memory); every finished run is kept: run the same "
-                                     "command again to resume the others") from error
-                yield futures.pop(future), outcome
+        try:
+            while futures:
+                done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for future in done:
+                    try:
+                        outcome = _outcome(future.result)
+                    except BrokenProcessPool as error:  # every job of the pool fails with it
+                        raise WorkerDied("a worker process ended abruptly (killed, or out of "
+                                         "memory); every finished run is kept: run the same "
+                                         "command again to resume the others") from error
+                    yield futures.pop(future), outcome
+        except BaseException:  # an error, or Ctrl-C: no queued job may start after it
+            _stop(pool, futures)
+            raise
+
+
+def _stop(pool: ProcessPoolExecutor, futures) -> None:
+    """Cancel `pool`'s queued jobs and end its running ones (each resumes from its last
+    checkpoint at the next invocation). Leaving the pool's `with` would instead wait for
+    every job, queued ones included, before the error or the interrupt got through."""
+    for future in futures:
+        future.cancel()
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14+
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((pool._processes or {}).values()):  # no public way before 3.14
+        process.terminate()
 
 
 def _exit_with_parent(parent: int) -> None:

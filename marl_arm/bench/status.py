@@ -15,7 +15,7 @@ import json
 import os
 from collections import Counter, defaultdict
 
-from marl_arm.bench.jobs import is_finished, is_stale, read_result
+from marl_arm.bench.jobs import finished_result, trained_with_other_code
 from marl_arm.locks import LOCK_NAME, holder_of, is_held
 
 METRICS_NAME = "metrics.jsonl"  # what `marl_arm.trainers.metrics.MetricsLog` appends to
@@ -27,9 +27,9 @@ STATES = ("finished", "stale", "training", "starting", "diverged", "interrupted"
 def run_status(job: dict) -> tuple[str, str]:
     """(state, detail) of one job: a state of `STATES` and what else its directory says."""
     run_dir = job["run_dir"]
-    if is_finished(job):
-        result = read_result(job)
-        if is_stale(job):
+    result = finished_result(job)
+    if result is not None:
+        if trained_with_other_code(job, result):
             trained = (result.get("code_hash") or "unrecorded")[:12]
             return "stale", f"trained with code {trained}; --rerun-stale retrains it"
         final = result.get("final", {})
