@@ -579,3 +579,37 @@ def test_a_failing_job_stops_the_workers_and_starts_no_queued_job(tmp_path):
     # the running job's worker was ended, and the queued jobs never claimed their directories
     assert [os.path.exists(os.path.join(job["run_dir"], LOCK_NAME)) for job in jobs[2:]] == \
         [False] * 3
+
+
+def test_a_checkpoint_without_a_modules_state_is_refused_by_name(tmp_path, capsys):
+    """A checkpoint of older training code holds no state for the target updater (its copy
+    counter): resuming from it could not be exact, and `marl-arm train --resume` says so on one
+    line instead of a KeyError."""
+    config = tiny(tmp_path / "run", frames=100)
+    Trainer(config).run()
+    payload = load_checkpoint(config.out)
+    del payload["modules"]["target_updater"]
+    save_checkpoint(config.out, payload)
+    with pytest.raises(CheckpointError, match=r"holds no state for \['target_updater'\]"):
+        Trainer(config.replace(frames=200), resume=True)
+    line = one_line_error(capsys, ["train", *cli_argv(config.replace(frames=200)), "--resume"])
+    assert "start the run afresh" in line
+
+
+def test_a_half_written_metrics_row_is_dropped_at_resume(tmp_path):
+    """A kill (or a full disk) mid-write leaves the last row of `metrics.jsonl` torn: the
+    resume drops it with the rows past its checkpoint; a torn row before the end is named."""
+    from marl_arm.trainers.metrics import MetricsLog
+
+    log = MetricsLog(str(tmp_path))
+    for frames in (100, 200, 300):
+        log.write("train", frames, 1.0, {"loss": 0.5})
+    log.close()
+    with open(log.path, "a") as stream:
+        stream.write('{"kind": "train", "fra')
+    log.truncate_after(200)
+    assert [row["frames"] for row in read_metrics(str(tmp_path))] == [100, 200]
+    with open(log.path, "w") as stream:
+        stream.write('{"kind": "train", "fra\n{"kind": "train", "frames": 100}\n')
+    with pytest.raises(ValueError, match="metrics.jsonl: line 1 is not a metrics row"):
+        log.truncate_after(200)

@@ -115,13 +115,17 @@ def _cli_options(config: TrainConfig) -> list[str]:
 
 @pytest.mark.parametrize("algo,changes", [
     ("dqn", {}), ("vdn", {}),
+    # a hard target copy every 3 updates: the checkpoint (4 updates in) falls between copies,
+    # so a resume that lost the copy counter would copy at other updates
+    ("vdn", dict(target_update_period=3)),
     # the pixel recipe's random shifts (torch's RNG, checkpointed) and n-step transitions
     ("dqn", dict(obs_type="pixels", model="drq", image_size=32, augment_pad=2, n_steps=3)),
     # the headline's pixel setting on many objects: the resumed process starts with an empty
     # object cache, and renders the wrist camera's view too
     ("dqn", dict(object_set="train", obs_type="pixels", model="cnn", image_size=32,
                  wrist_camera=True, augment_pad=2, n_steps=3)),
-], ids=["dqn", "vdn", "dqn-pixels-shift-n3", "dqn-wrist-camera-training-objects"])
+], ids=["dqn", "vdn", "vdn-hard-target", "dqn-pixels-shift-n3",
+        "dqn-wrist-camera-training-objects"])
 def test_a_killed_run_resumes_into_the_uninterrupted_one(tmp_path, algo, changes):
     """Killed after a checkpoint and resumed, a run learns exactly what the uninterrupted one
     does: same counters, same losses, same evaluations, same weights."""
@@ -237,10 +241,20 @@ def test_cli_train_then_eval(tmp_path, capsys):
     assert evaluate_run(out, 2)["episodes"] == 2
 
 
-def test_two_collector_workers(tmp_path):
-    config = tiny(tmp_path, algo="iql", workers=2, frames=400, frames_per_batch=200)
-    Trainer(config).run()
-    assert [r["frames"] for r in read_metrics(config.out) if r["kind"] == "train"] == [200, 400]
+def test_two_collector_workers_train_the_same_seeded_run_twice(tmp_path):
+    """The collector processes' exploration draws are seeded: the same seed trains the same
+    weights (each process's RNG is its own, so unseeded ones would differ at every run)."""
+    weights = []
+    for name in ("first", "second"):
+        config = tiny(tmp_path / name, algo="iql", workers=2, frames=400, frames_per_batch=200)
+        trainer = Trainer(config)
+        trainer.run()
+        assert [r["frames"] for r in read_metrics(config.out)
+                if r["kind"] == "train"] == [200, 400]
+        weights.append(trainer.agent.loss.state_dict())
+    assert weights[0].keys() == weights[1].keys()
+    for key in weights[0]:
+        torch.testing.assert_close(weights[0][key], weights[1][key], rtol=0, atol=0)
 
 
 def test_a_collector_starts_without_torchrl_future_warnings(tmp_path):

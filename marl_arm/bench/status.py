@@ -17,8 +17,7 @@ from collections import Counter, defaultdict
 
 from marl_arm.bench.jobs import finished_result, trained_with_other_code
 from marl_arm.locks import LOCK_NAME, holder_of, is_held
-
-METRICS_NAME = "metrics.jsonl"  # what `marl_arm.trainers.metrics.MetricsLog` appends to
+from marl_arm.trainers.metrics import METRICS_NAME
 
 # The order a study's summary counts its runs in.
 STATES = ("finished", "stale", "training", "starting", "diverged", "interrupted", "not started")

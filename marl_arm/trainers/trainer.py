@@ -87,6 +87,15 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def _seeded_batch_env(face: str, env_config, seeds: list[int],
+                      with_state: bool) -> ArmGraspBatchEnv:
+    """A collector process's envs, its RNGs seeded first from its envs' first seed: the
+    policy's exploration draws there, so an unseeded process would give other episodes at
+    every run, and a resumed segment others than the uninterrupted run's."""
+    _seed_everything(seeds[0])
+    return ArmGraspBatchEnv(face, env_config, seeds, with_state=with_state)
+
+
 class TrainingDiverged(FloatingPointError):
     """The loss became NaN or infinite; the run stopped."""
 
@@ -132,8 +141,9 @@ class Trainer:
         # No policy here is recurrent, so the env needs no `InitTracker` or primer from it
         # (left unset, TorchRL 0.14 warns at every collector start that 0.15 will add one).
         common = {"frames_per_batch": config.frames_per_batch, "total_frames": -1,
-                  "policy_device": config.device, "storing_device": "cpu",
                   "auto_register_policy_transforms": False}
+        if config.device != "cpu":  # on the CPU the casts would copy every step's data twice
+            common.update(policy_device=config.device, storing_device="cpu")
         if config.workers == 1:
             # The envs live as long as the trainer and are reseeded at each segment: building
             # them loads their URDFs (about 0.1 s an env), and a reseeded env gives the
@@ -145,9 +155,8 @@ class Trainer:
             else:
                 self._envs.reseed(seeds)
             return Collector(self._envs, self.agent.collector_policy, **common)
-        env_fns = [functools.partial(ArmGraspBatchEnv, config.face, config.env,
-                                     collector_env_seeds(config, segment, w),
-                                     with_state=with_state)
+        env_fns = [functools.partial(_seeded_batch_env, config.face, config.env,
+                                     collector_env_seeds(config, segment, w), with_state)
                    for w in range(config.workers)]
         collector_class = MultiAsyncCollector if config.async_collection else MultiSyncCollector
         return collector_class(env_fns, self.agent.collector_policy, **common)
@@ -275,6 +284,11 @@ class Trainer:
         if changed:
             raise ValueError(f"cannot resume: the checkpoint was made with other values of "
                              f"{changed}")
+        missing = sorted(set(self.agent.modules()) - set(payload["modules"]))
+        if missing:
+            raise CheckpointError(f"cannot resume: the checkpoint holds no state for "
+                                  f"{missing} (made by older training code); start the run "
+                                  f"afresh in another out directory")
         for name, module in self.agent.modules().items():
             module.load_state_dict(payload["modules"][name])
         self.optimizer.load_state_dict(payload["optimizer"])

@@ -101,8 +101,9 @@ class Algorithm:
         from. By default the policy."""
         return [self.policy]
 
-    def modules(self) -> dict[str, torch.nn.Module]:
-        """Every module whose state a checkpoint keeps, by name."""
+    def modules(self) -> dict:
+        """Everything whose state a checkpoint keeps (modules, and any other object with
+        `state_dict` and `load_state_dict`), by name."""
         return {"loss": self.loss}
 
 

@@ -250,4 +250,7 @@ class QLearning(Algorithm):
                 **(self.probe.logged() if self.probe is not None else {})}
 
     def modules(self) -> dict:
-        return {"loss": self.loss, "exploration": self.exploration}
+        # the target updater's counter too: a resume must copy the target at the updates the
+        # uninterrupted run copies it at
+        return {"loss": self.loss, "exploration": self.exploration,
+                "target_updater": self.target_updater}
