@@ -73,6 +73,6 @@ def poison_checkpoint(run_dir: str) -> None:
     payload = load_checkpoint(run_dir)
     for state in payload["modules"].values():
         for tensor in state.values():
-            if tensor.is_floating_point():
+            if hasattr(tensor, "is_floating_point") and tensor.is_floating_point():
                 tensor.fill_(float("nan"))
     save_checkpoint(run_dir, payload)

@@ -78,8 +78,10 @@ def assert_same_run(one, other) -> None:
     assert history(one) == history(other)
     weights = [load_checkpoint(out)["modules"] for out in (one, other)]
     for module, state in weights[1].items():
-        for name, tensor in state.items():
-            assert torch.equal(weights[0][module][name], tensor), (module, name)
+        for name, value in state.items():  # tensors, and a target updater's counter
+            same = (torch.equal(weights[0][module][name], value) if torch.is_tensor(value)
+                    else weights[0][module][name] == value)
+            assert same, (module, name)
 
 
 @pytest.fixture(scope="module")
