@@ -246,11 +246,11 @@ def test_two_collector_workers_train_the_same_seeded_run_twice(tmp_path):
     weights (each process's RNG is its own, so unseeded ones would differ at every run)."""
     weights = []
     for name in ("first", "second"):
-        config = tiny(tmp_path / name, algo="iql", workers=2, frames=400, frames_per_batch=200)
+        config = tiny(tmp_path / name, algo="iql", workers=2, frames=240, frames_per_batch=120)
         trainer = Trainer(config)
         trainer.run()
         assert [r["frames"] for r in read_metrics(config.out)
-                if r["kind"] == "train"] == [200, 400]
+                if r["kind"] == "train"] == [120, 240]
         weights.append(trainer.agent.loss.state_dict())
     assert weights[0].keys() == weights[1].keys()
     for key in weights[0]:
