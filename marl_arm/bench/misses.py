@@ -1,8 +1,8 @@
 """Which held-out episodes a row misses, seed by seed, and whether a reference controller
 misses them too (`marl-arm misses`).
 
-Every evaluation of a study starts at the same seed (`EVAL_SEED`), so its i-th episode is the
-same object in the same pose for every run and every baseline evaluated on that object set. That
+Every evaluation of a study starts at the same seed (`Study.eval_seed`), so its i-th episode is
+the same object in the same pose for every run and every baseline evaluated on that object set. That
 turns the per-episode outcomes of `runs.jsonl` into a diagnosis: episodes that every seed of a row
 misses are hard for the recipe, not for one run; episodes that the privileged scripted controller
 (which reads the object's pose) also misses are the gripper's limit, not the policy's aim; the

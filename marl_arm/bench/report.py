@@ -13,6 +13,7 @@ from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
 from marl_arm.bench.freshness import passed_over_changes, split_superseded, stale_reason
 from marl_arm.bench.records import read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
+from marl_arm.bench.study import HELD_OUT_SEED
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
 
 META_NAME = "meta.json"
@@ -46,7 +47,8 @@ def write_report(study_name: str, profile: str, jobs: list[dict], study_dir: str
                  invocation)
     meta = {"study": study_name, "title": study.title, "profile": profile, "command": command,
             "seeds": sorted({job["seed"] for job in trained}),
-            "evaluation_seeds": "1000000 onwards (training seeds are below 1000000)",
+            "evaluation_seeds": f"{study.eval_seed} onwards (training seeds are below "
+                                f"{HELD_OUT_SEED})",
             "budget": budget_record, "rows": rows,
             "jobs": len(jobs), "unfinished_runs": _unfinished_runs(jobs),
             "execution": execution, "invocations": history,

@@ -43,7 +43,6 @@ from marl_arm.provenance import provenance
 from marl_arm.trainers.config import shared_options_for
 from marl_arm.trainers.trainer import TrainingDiverged
 
-EVAL_SEED = 1_000_000
 BASELINES = ("random", "preset", "scripted")
 
 
@@ -118,7 +117,7 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
                          "train": {**shared_options_for(algo, budget.train),
                                    **(picks.get(algo, {}) if spec in tuned else {}),
                                    **spec.train, "seed": seed,
-                                   "eval_seed": EVAL_SEED},
+                                   "eval_seed": study.eval_seed},
                          "final_episodes": budget.final_episodes,
                          "evaluations": dict(study.evaluations),
                          "run_dir": os.path.join(runs_dir, name)})
@@ -128,7 +127,7 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
             jobs.append({"kind": "baseline", "study": study_name, "label": controller,
                          "seed": 0, "columns": columns, "paper": {}, "controller": controller,
                          "env": env,
-                         "episodes": budget.baseline_episodes, "first_seed": EVAL_SEED,
+                         "episodes": budget.baseline_episodes, "first_seed": study.eval_seed,
                          "run_dir": os.path.join(runs_dir, name)})
     return jobs
 

@@ -58,6 +58,10 @@ class RunSpec:
 
 # Every study's plots unless it names its own (a study adds to them: `(*DEFAULT_PLOTS, ...)`).
 DEFAULT_PLOTS = (("learning_curves.png", learning_curves), ("success.png", table_chart))
+# Evaluation episodes: held out from training (whose seeds are below 1,000,000), and a second
+# set the sweep chooses on, apart from the held-out one every other study reports.
+HELD_OUT_SEED = 1_000_000
+VALIDATION_SEED = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,9 @@ class Study:
             (`bench.tuning`; the sweep is on state, so pixel rows keep their own recipe).
         evaluations: (name, env keywords) pairs: every run is also evaluated, on its budget's
             final episodes, in the training env changed by each (the headline's object sets).
+        eval_seed: the seed of the first episode of every evaluation of its runs and
+            baselines: `HELD_OUT_SEED`, or the sweep's `VALIDATION_SEED`, so that it picks
+            configurations on other episodes than those the tuned studies report.
     """
 
     name: str
@@ -93,6 +100,7 @@ class Study:
     exports: tuple = ()
     tuned: bool = False
     evaluations: tuple = ()
+    eval_seed: int = HELD_OUT_SEED
 
     def budget(self, profile: str) -> Budget:
         check_profile(profile)

@@ -20,7 +20,13 @@ from marl_arm.bench.studies._shared import (
     scheme,
     state_budgets,
 )
-from marl_arm.bench.study import DEFAULT_PLOTS, RunSpec, Study
+from marl_arm.bench.study import (
+    DEFAULT_PLOTS,
+    HELD_OUT_SEED,
+    VALIDATION_SEED,
+    RunSpec,
+    Study,
+)
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, RowGroup, column
 from marl_arm.bench.tuning import PICK_RULE, PICKS_NAME, pick_configurations, picks_note
 
@@ -88,8 +94,15 @@ def picks(groups: list[RowGroup]) -> dict:
 STUDY = Study(
     name="sweep", title="Tuning sweep: the same grid for every algorithm",
     budgets=_budgets(), rows=_rows,
-    notes=(lambda groups: picks_note(pick_configurations(groups, GRID)),),
+    notes=(lambda groups: f"Evaluations: validation episodes from seed {VALIDATION_SEED:,}, "
+                          f"not the held-out episodes from {HELD_OUT_SEED:,} that the tuned "
+                          f"studies report, so a pick is judged there on episodes it was not "
+                          f"chosen on.",
+           lambda groups: picks_note(pick_configurations(groups, GRID))),
     exports=((PICKS_NAME, picks),), plots=(*DEFAULT_PLOTS, ("sweep.png", success_against_lr)),
     columns=(ROW, ("algo", column("algo")), ("scheme", column("scheme")), ("lr", column("lr")),
              ("n-step", column("n_steps")), ("PPO epochs", column("ppo_epochs")),
-             SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN, SEEDS))
+             SUCCESS, STEPS, FRAMES_TO, TRAIN_MIN, SEEDS),
+    # picked on validation episodes: the tuned studies' held-out episodes judge the picks
+    # without the optimism of having chosen on them
+    eval_seed=VALIDATION_SEED)
