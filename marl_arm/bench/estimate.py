@@ -16,14 +16,18 @@ from __future__ import annotations
 
 import functools
 import glob
-import json
 import os
 from collections import defaultdict
 from typing import NamedTuple
 
 import numpy as np
 
-from marl_arm.bench.jobs import RESULT_NAME, needs_running, process_code_hash
+from marl_arm.bench.jobs import (
+    RESULT_NAME,
+    needs_running,
+    process_code_hash,
+    read_result_file,
+)
 from marl_arm.bench.reuse import DERIVED_FROM, derive_result
 from marl_arm.bench.tuning import COMMITTED_RESULTS
 
@@ -88,12 +92,9 @@ def measured_rates(out: str) -> dict[tuple, Rate]:
     pattern = os.path.join(out, "*", "runs", "*", "*", RESULT_NAME)
     for path in sorted(glob.glob(pattern)):
         try:
-            with open(path) as stream:
-                result = json.load(stream)
+            result = read_result_file(path)
         except FileNotFoundError:  # moved aside by another invocation's --rerun-stale
             continue
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{path} is not a readable result ({error})") from error
         if result.get("train_wall_s") and "config" in result and DERIVED_FROM not in result:
             options = _flat_options(result["config"])
             current = result.get("code_hash") == process_code_hash(options["algo"])

@@ -122,7 +122,11 @@ def _differences(stored: dict, wanted: dict, prefix: str = ""):
 
 def read_result(job: dict) -> dict:
     """`job`'s `result.json` (FileNotFoundError without one); one that is not JSON is named."""
-    path = result_path(job)
+    return read_result_file(result_path(job))
+
+
+def read_result_file(path: str) -> dict:
+    """A `result.json` (FileNotFoundError without one); one that is not JSON is named."""
     with open(path) as stream:
         try:
             return json.load(stream)
