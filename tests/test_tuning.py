@@ -109,3 +109,16 @@ def test_the_picks_tune_the_state_rows_only(tmp_path):
                if job["kind"] == "train"]
     assert {t["obs_type"]: t.get("lr") for t in trained} == {"state": 3e-3,
                                                               "pixels": None}
+
+
+@pytest.mark.parametrize("first_seed,says", [
+    (2_000_000, "validation episodes from seed 2,000,000, not the held-out episodes"),
+    (1_000_000, "episodes from seed 1,000,000; the sweep now chooses on validation episodes")])
+def test_the_sweeps_note_names_the_episodes_its_runs_were_evaluated_on(first_seed, says):
+    """The note reads the runs' own first evaluation seed: a table of runs from before the
+    sweep chose on validation episodes does not claim it did."""
+    from marl_arm.bench.studies.sweep import evaluations_note
+
+    rows = [{**row, "first_seed": first_seed}
+            for row in _point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 2.0)]
+    assert says in evaluations_note(group_rows(rows))

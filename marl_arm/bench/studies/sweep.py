@@ -86,6 +86,20 @@ def _budgets() -> dict:
             "paper": replace(budgets["paper"], seeds=3)}
 
 
+def evaluations_note(groups: list[RowGroup]) -> str:
+    """Which episodes the sweep's runs were evaluated on, read from their final rows: the
+    validation episodes, or (runs from before the sweep chose on them) the held-out ones."""
+    first_seeds = sorted({row["first_seed"] for g in groups if g.kind == "learned"
+                          for row in g.finals if row.get("first_seed") is not None})
+    if first_seeds == [VALIDATION_SEED]:
+        return (f"Evaluations: validation episodes from seed {VALIDATION_SEED:,}, not the "
+                f"held-out episodes from {HELD_OUT_SEED:,} that the tuned studies report, so a "
+                f"pick is judged there on episodes it was not chosen on.")
+    return (f"Evaluations: episodes from seed {', '.join(f'{s:,}' for s in first_seeds)}; the "
+            f"sweep now chooses on validation episodes from {VALIDATION_SEED:,}, apart from the "
+            f"held-out ones from {HELD_OUT_SEED:,} that the tuned studies report.")
+
+
 def picks(groups: list[RowGroup]) -> dict:
     """`picks.json`: the rule and, per algorithm, the point it picked."""
     return {"rule": PICK_RULE, "picks": pick_configurations(groups, GRID)}
@@ -94,10 +108,7 @@ def picks(groups: list[RowGroup]) -> dict:
 STUDY = Study(
     name="sweep", title="Tuning sweep: the same grid for every algorithm",
     budgets=_budgets(), rows=_rows,
-    notes=(lambda groups: f"Evaluations: validation episodes from seed {VALIDATION_SEED:,}, "
-                          f"not the held-out episodes from {HELD_OUT_SEED:,} that the tuned "
-                          f"studies report, so a pick is judged there on episodes it was not "
-                          f"chosen on.",
+    notes=(lambda groups: evaluations_note(groups),
            lambda groups: picks_note(pick_configurations(groups, GRID))),
     exports=((PICKS_NAME, picks),), plots=(*DEFAULT_PLOTS, ("sweep.png", success_against_lr)),
     columns=(ROW, ("algo", column("algo")), ("scheme", column("scheme")), ("lr", column("lr")),
