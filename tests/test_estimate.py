@@ -124,9 +124,11 @@ def test_runs_of_the_current_code_price_the_plan_before_stale_ones(tmp_path, mon
     assert list(measured_rates(str(tmp_path)).values()) == [(100.0, 2, False)]
 
 
-def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path):
+def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path, monkeypatch):
     """A torn or hand-broken `result.json` stops `--plan` with its path; one moved aside by
     another invocation's `--rerun-stale` after the listing is not a measurement."""
+    import glob
+
     import pytest
 
     from marl_arm.bench.jobs import finished_result, read_result
@@ -138,8 +140,11 @@ def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path)
     broken.write_text('{"config": ')
     with pytest.raises(ValueError, match=f"{broken} is not a readable result"):
         measured_rates(str(tmp_path))
-    broken.unlink()
+    listed = glob.glob(str(tmp_path / "*" / "runs" / "*" / "*" / "result.json"))
+    broken.unlink()  # listed, then moved aside before it is read
+    monkeypatch.setattr("marl_arm.bench.estimate.glob.glob", lambda pattern: listed)
     assert measured_rates(str(tmp_path)) == {}
+    monkeypatch.undo()
     assert finished_result(job) is None  # never ran
     os.makedirs(job["run_dir"])
     with open(os.path.join(job["run_dir"], "result.json"), "w") as stream:
