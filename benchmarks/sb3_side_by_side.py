@@ -491,9 +491,10 @@ def markdown(record: dict) -> str:
 def verdicts(record: dict) -> list[str]:
     """Issue 11's goal per algo: ours in at most half SB3's wall clock (mean over seeds), with
     success at least as high, judged as the studies judge a finding: P(ours > SB3) over the
-    seeds' held-out success with its bootstrap 95% interval (`bench.verdicts`)."""
-    from marl_arm.bench.stats import probability_of_improvement
-    from marl_arm.bench.verdicts import MIN_SEEDS, verdict_word
+    seeds' held-out success with its bootstrap 95% interval, its permutation test and the
+    IQM difference's interval (`bench.verdicts`)."""
+    from marl_arm.bench.stats import improvement_p_value, iqm_difference, probability_of_improvement
+    from marl_arm.bench.verdicts import can_separate, smallest_p_value, verdict_word
 
     lines = []
     for algo in ALGOS:
@@ -508,15 +509,19 @@ def verdicts(record: dict) -> list[str]:
         x, y = ([row["final"]["success_rate"] for row in record["rows"]
                  if row["algo"] == algo and row["library"] == library]
                 for library in LIBRARIES)
-        if min(len(x), len(y)) < MIN_SEEDS:
-            lines.append(f"{line} (no verdict below {MIN_SEEDS} seeds a side).")
+        if not can_separate(len(x), len(y)):
+            lines.append(f"{line} (no verdict at {len(x)} vs {len(y)} seeds: the permutation "
+                         f"test's smallest p-value is {smallest_p_value(len(x), len(y)):.3f}).")
             continue
         p, low, high = probability_of_improvement(x, y)
-        verdict = verdict_word(low, high)
+        p_value = improvement_p_value(x, y)
+        _, d_low, d_high = iqm_difference(x, y)
+        verdict = verdict_word(p_value, low, high, (d_low, d_high))
         goal = {"holds": "met, ours better", "not separable": "not shown otherwise: not "
                 "separable", "reversed": "not met, SB3 better"}[verdict]
-        lines.append(f"{line}, P(ours > SB3) = {p:.2f} [{low:.2f}, {high:.2f}] at {len(x)} vs "
-                     f"{len(y)} seeds (goal at least as high: {goal}).")
+        lines.append(f"{line}, P(ours > SB3) = {p:.2f} [{low:.2f}, {high:.2f}], permutation p "
+                     f"= {p_value:.3f}, IQM difference [{d_low:+.2f}, {d_high:+.2f}] at "
+                     f"{len(x)} vs {len(y)} seeds (goal at least as high: {goal}).")
     return lines
 
 

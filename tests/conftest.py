@@ -55,11 +55,17 @@ def kill_cli_when(argv: list[str], path: str, timeout_s: float = 300) -> None:
     child.wait()
 
 
-def write_picks(out, picks: dict, profile: str = "quick") -> None:
+def write_picks(out, picks: dict, profile: str = "quick", **evidence) -> None:
     """A sweep's `picks.json` and `meta.json` under `out/sweep`: algo -> its picked fields, as if
-    a sweep under `profile` had chosen them."""
+    a sweep under `profile` had chosen them among its whole grid at 3 seeds a point on the
+    validation episodes (`evidence` overrides any of those)."""
+    from marl_arm.bench.study import VALIDATION_SEED
+
     (out / "sweep").mkdir(parents=True)
-    fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1}
+    evidence = {"points": 6, "grid_points": 6, "seeds": 3, "first_seeds": [VALIDATION_SEED],
+                **evidence}
+    fields = {algo: {"fields": chosen, "label": algo, "success_iqm": 0.9, "training_min": 1,
+                     "evidence": evidence}
               for algo, chosen in picks.items()}
     (out / "sweep" / "picks.json").write_text(json.dumps({"rule": "test", "picks": fields}))
     (out / "sweep" / "meta.json").write_text(json.dumps({"profile": profile}))

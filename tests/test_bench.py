@@ -822,3 +822,16 @@ def test_a_commit_is_dirty_by_its_code_not_by_the_tables_a_study_rewrites(tmp_pa
     assert git_commit(str(tmp_path)) == clean
     (tmp_path / "code.py").write_text("x = 2\n")
     assert git_commit(str(tmp_path)) == clean + "-dirty"
+
+
+def test_a_profile_does_not_write_over_another_profiles_table(smoke, tmp_path):
+    """The committed tables are the quick profile's; `marl-arm bench sweep --profile smoke`
+    into the same folder would replace its table, meta (with its history) and picks."""
+    shutil.copytree(smoke / "replay", tmp_path / "replay")
+    meta = tmp_path / "replay" / "meta.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "profile": "quick"}))
+    before = (tmp_path / "replay" / "table.md").read_text()
+    with pytest.raises(ValueError, match=r"replay holds the study's 'quick' table; the 'smoke' "
+                                         r"profile's would replace it: pass another --out"):
+        _bench("replay", tmp_path)
+    assert (tmp_path / "replay" / "table.md").read_text() == before

@@ -563,8 +563,8 @@ def test_every_bench_job_runs_in_a_process_of_its_own(tmp_path):
 
 def test_a_failing_job_stops_the_workers_and_starts_no_queued_job(tmp_path):
     """One job of `--workers 2` fails at once while the other trains: the error comes through
-    without waiting for the running job to end, and no queued job starts after it (leaving
-    the pool's `with` would have run them all first)."""
+    without waiting for the running job to end (it would then have written its result), and no
+    queued job starts after it (leaving the pool's `with` would have run them all first)."""
     from marl_arm.bench.runner import _execute_processes
 
     jobs = [job for job in plan_jobs("joints", "smoke", None, str(tmp_path))
@@ -572,11 +572,9 @@ def test_a_failing_job_stops_the_workers_and_starts_no_queued_job(tmp_path):
     for job in jobs:
         job["episodes"] = 2000  # minutes of episodes each: none ends during the test
     jobs[0]["controller"] = "no such controller"
-    started = time.perf_counter()
     with pytest.raises(KeyError, match="no such controller"):
         for _ in _execute_processes(jobs, workers=2, wait_for_holder=True):
             pass
-    assert time.perf_counter() - started < 60
     assert not any(os.path.exists(os.path.join(job["run_dir"], "result.json")) for job in jobs)
     # the running job's worker was ended, and the queued jobs never claimed their directories
     assert [os.path.exists(os.path.join(job["run_dir"], LOCK_NAME)) for job in jobs[2:]] == \

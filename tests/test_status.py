@@ -70,12 +70,13 @@ def test_each_run_is_finished_stale_training_diverged_interrupted_or_not_started
     lines = summary.splitlines()
     assert lines[0] == ("replay (smoke): 1 finished, 1 stale, 1 training, 1 diverged of 4 "
                         "training runs; 3 not started of 3 baseline evaluations")
-    assert f"  finished: {finished['label']}, seed 0 (success 0.90)" in lines
+    assert f"  finished: {finished['label']}, seed {finished['seed']} (success 0.90)" in lines
     training_line = next(line for line in lines if line.startswith("  training: "))
-    assert training_line.startswith(f"  training: {training['label']}, seed 0: 150 of 200 "
-                                    "frames (75%), last evaluation 0.25 at frame 100")
+    assert training_line.startswith(f"  training: {training['label']}, seed {training['seed']}: "
+                                    "150 of 200 frames (75%), last evaluation 0.25 at frame 100")
     assert f"pid {os.getpid()}" in training_line  # the holder's line
-    assert any(line.startswith(f"  diverged: {diverged['label']}, seed 0: the loss became nan")
+    assert any(line.startswith(f"  diverged: {diverged['label']}, seed {diverged['seed']}: the "
+                               "loss became nan")
                for line in lines)
     assert not any("not started" in line for line in lines[1:])  # only counted
 

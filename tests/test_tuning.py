@@ -9,7 +9,7 @@ import shutil
 import pytest
 
 from conftest import write_picks
-from marl_arm.bench import plan_jobs
+from marl_arm.bench import BenchOptions, plan_jobs, run_study
 from marl_arm.bench.studies.sweep import GRID
 from marl_arm.bench.studies.sweep import STUDY as SWEEP
 from marl_arm.bench.tables import group_rows
@@ -122,3 +122,53 @@ def test_the_sweeps_note_names_the_episodes_its_runs_were_evaluated_on(first_see
     rows = [{**row, "first_seed": first_seed}
             for row in _point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 2.0)]
     assert says in evaluations_note(group_rows(rows))
+
+
+@pytest.mark.parametrize("evidence,says", [
+    ({"points": 4}, "dqn: picked among 4 of its 6 grid points"),
+    ({"seeds": 1}, "dqn: picked on 1 seeds a point, not 3"),
+    ({"first_seeds": [1_000_000]}, "dqn: picked on episodes from seed 1,000,000, not the "
+                                   "sweep's from 2,000,000")])
+def test_a_pick_made_on_part_of_the_evidence_is_refused_to_a_study_that_trains(
+        tmp_path, capsys, evidence, says):
+    """A pick among part of the grid (`--rows`), at fewer seeds (`--seeds 1`) or on the
+    held-out episodes the tuned studies report is no tuning: training refuses it by name, while
+    `--plan` and `--status` (which train nothing) still read it and warn."""
+    write_picks(tmp_path, {"dqn": {"lr": 1e-3}}, **evidence)
+    with pytest.raises(ValueError, match=r"has unsound ones \(" + says.replace("(", r"\(")):
+        read_picks(str(tmp_path), "replay", ["dqn"], strict=True)
+    assert read_picks(str(tmp_path), "replay", ["dqn"]) == {"dqn": {"lr": 1e-3}}
+    assert says in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unsound"):  # before it trains anything
+        run_study("replay", BenchOptions(study="replay", profile="quick", out=str(tmp_path)),
+                  "marl-arm bench replay")
+    assert not (tmp_path / "replay").exists()
+
+
+def test_a_pick_records_what_it_was_chosen_among():
+    rows = [{**row, "first_seed": 2_000_000}
+            for row in (_point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 2.0)
+                        + _point("dqn", 3e-4, 1, [0.6, 0.6], 2.0))]
+    evidence = pick_configurations(group_rows(rows), GRID)["dqn"]["evidence"]
+    assert evidence == {"points": 2, "grid_points": 6, "seeds": 2, "first_seeds": [2_000_000]}
+
+
+def test_the_tuned_runs_train_other_seeds_than_the_sweep_that_picked_for_them(tmp_path):
+    """The sweep's runs are the ones its pick favoured; a tuned study reporting them (or their
+    seeds' exact reruns) would carry that luck into its table. Rows that take no pick (the
+    headline's pixel rows) keep seeds 0-4, the pixel studies' runs."""
+    from marl_arm.bench.studies import STUDIES
+    from marl_arm.bench.tuning import TUNED_FIRST_SEED
+
+    write_picks(tmp_path, {algo: {"lr": 1e-3} for algo in GRID})
+    sweep_seeds = {job["seed"] for job in plan_jobs("sweep", "quick", None, str(tmp_path))
+                   if job["kind"] == "train"}
+    assert sweep_seeds == {0, 1, 2}
+    for name, study in STUDIES.items():
+        if study.tuned:
+            trained = [job for job in plan_jobs(name, "quick", None, str(tmp_path))
+                       if job["kind"] == "train"]
+            seeds = {job["seed"] for job in trained if job["train"]["obs_type"] == "state"}
+            assert seeds == set(range(TUNED_FIRST_SEED, TUNED_FIRST_SEED + 5)), name
+            assert {job["seed"] for job in trained
+                    if job["train"]["obs_type"] != "state"} <= set(range(5))

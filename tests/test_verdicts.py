@@ -1,5 +1,5 @@
-"""Verdicts are computed from the runs: holds, reversed or not separable, by the interval of the
-probability of improvement."""
+"""Verdicts are computed from the runs: holds, reversed or not separable, by the permutation test
+of the probability of improvement and the intervals of it and of the IQM difference."""
 from __future__ import annotations
 
 import pytest
@@ -23,8 +23,14 @@ OVERLAPPING = [0.60, 0.80, 0.70, 0.90, 0.50]
     (CLEARLY_BETTER, CLEARLY_WORSE, "**holds at 5 vs 5 seeds**"),
     (CLEARLY_WORSE, CLEARLY_BETTER, "**reversed at 5 vs 5 seeds**"),
     (OVERLAPPING, [0.70, 0.60, 0.80], "**not separable at 5 vs 3 seeds**"),
+    # P(better) 0.84 [0.52, 1.00] and the IQM difference +0.17 [-0.02, +0.30]: the bootstrap
+    # alone would say "holds", the permutation test (p = 0.095) does not
+    ([0.79, 0.71, 0.76, 0.93, 0.88], [0.66, 0.51, 0.65, 0.61, 0.90],
+     "**not separable at 5 vs 5 seeds**. P(better) = 0.84 [0.52, 1.00], permutation p = 0.095"),
+    (CLEARLY_BETTER[:3], CLEARLY_WORSE[:3], "no verdict at 3 vs 3 seeds (the permutation test's "
+                                            "smallest p-value there is 0.100, not below 0.05)"),
 ])
-def test_the_verdict_follows_the_interval_of_the_probability_of_improvement(x, y, verdict):
+def test_the_verdict_asks_the_permutation_test_and_both_intervals(x, y, verdict):
     line = judge(Finding("claim", "a", "b"), [_group("a", x), _group("b", y)])
     assert verdict in line
 
@@ -52,9 +58,9 @@ def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
 def test_too_few_seeds_or_a_seed_without_the_score_give_no_verdict():
     two = judge(Finding("claim", "a", "b"), [_group("a", [0.9, 0.9]), _group("b", [0.1, 0.1])])
     assert "no verdict at 2 vs 2 seeds" in two and "holds" not in two
-    never_lifted = _group("a", [0.5, 0.5, 0.0], steps=[10, 10, float("nan")])
+    never_lifted = _group("a", [0.5, 0.5, 0.5, 0.0], steps=[10, 10, 10, float("nan")])
     line = judge(Finding("steps", "a", "b", "mean_success_steps"),
-                 [never_lifted, _group("b", [0.5] * 3, steps=[30, 30, 30])])
+                 [never_lifted, _group("b", [0.5] * 4, steps=[30, 30, 30, 30])])
     assert "no verdict, some runs have no steps per success" in line
 
 

@@ -2,7 +2,9 @@
 
 Several studies declare the same training run: the headline's pixel row on the cube is the pixel
 recipe's last row and the `pixels` study's dqn row (same config, seeds, budget and evaluation
-seeds), the action-space rows at the sweep's picks are the sweep's own points at its first seeds.
+seeds), the joints study's m=3 rows are the action-space study's dqn and vdn rows. (The tuned
+studies' rows are not the sweep's points: they train other seeds and are evaluated on other
+episodes, `bench.tuning`.)
 Before a training job trains, `derive_result` looks through the finished runs of every study
 beside it (`<out>/*/runs/*/*/result.json`) for one trained with the same config (all but its
 directory) by the same training code (`code_hash`), whose final evaluation began at the same

@@ -17,6 +17,7 @@ invocation then fails with `RunsDiverged`.
 from __future__ import annotations
 
 import functools
+import json
 import os
 import sys
 import time
@@ -35,9 +36,9 @@ from marl_arm.bench.jobs import (
     run_job,
 )
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
-from marl_arm.bench.report import write_report
+from marl_arm.bench.report import META_NAME, write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
-from marl_arm.bench.tuning import TUNED_PROFILES, read_picks
+from marl_arm.bench.tuning import TUNED_FIRST_SEED, TUNED_PROFILES, read_picks
 from marl_arm.locks import DirectoryBusy, claim
 from marl_arm.provenance import provenance
 from marl_arm.trainers.config import shared_options_for
@@ -90,11 +91,13 @@ class BenchOptions:
 
 
 def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
-              rows: tuple[str, ...] | None = None) -> list[dict]:
+              rows: tuple[str, ...] | None = None, strict_picks: bool = False) -> list[dict]:
     """Every job of a study under a profile: each row once per seed, seed by seed (only the
     rows labelled `rows`, when given), then the baselines, on the env config of the learned rows
     (`Study.baseline_envs`). A tuned study's rows on state train with the sweep's picks for
-    their algorithm, over the budget's fields and under the row's own (`bench.tuning`)."""
+    their algorithm, over the budget's fields and under the row's own, at seeds from
+    `TUNED_FIRST_SEED` (`bench.tuning`); `strict_picks` refuses unsound picks (`read_picks`).
+    Every other row trains seeds from 0."""
     study = get_study(study_name)
     budget = study.budget(profile)
     seeds = budget.seeds if seeds is None else seeds
@@ -103,13 +106,14 @@ def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
     # the sweep tunes the state task: rows on pixels keep their own recipe
     tuned = [spec for spec in specs if study.tuned and profile in TUNED_PROFILES
              and {**budget.train, **spec.train}.get("obs_type", "state") == "state"]
-    picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in tuned))) \
-        if tuned else {}
+    picks = read_picks(out, study_name, list(dict.fromkeys(s.train["algo"] for s in tuned)),
+                       strict=strict_picks) if tuned else {}
     jobs = []
     # seed by seed: an interrupted study has every row at some seeds, not some rows at all of
     # them, and runs trained side by side (`workers`) share the machine's load across rows
-    for seed in range(seeds):
+    for k in range(seeds):
         for spec in specs:
+            seed = k + (TUNED_FIRST_SEED if spec in tuned else 0)
             algo = spec.train["algo"]
             name = f"{_slug(spec.label)}-seed{seed}"
             jobs.append({"kind": "train", "study": study_name, "label": spec.label,
@@ -138,9 +142,11 @@ def _slug(text: str) -> str:
 
 def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     """Run every unfinished job of a study, then write its runs, table, plots and meta."""
-    jobs = plan_jobs(study_name, options.profile, options.seeds, options.out, options.rows)
+    jobs = plan_jobs(study_name, options.profile, options.seeds, options.out, options.rows,
+                     strict_picks=True)
     _refuse_changed_configs(jobs, options.rerun_stale)
     study_dir = os.path.join(options.out, study_name)
+    _refuse_another_profiles_folder(study_dir, options.profile)
     os.makedirs(study_dir, exist_ok=True)
     # every pending job carries the flag: one another invocation finishes with other code
     # while this one waits for it is retrained too, once this one holds it
@@ -226,6 +232,20 @@ def _was_derived(job: dict) -> bool:
     from marl_arm.bench.reuse import DERIVED_FROM
 
     return DERIVED_FROM in (finished_result(job) or {})
+
+
+def _refuse_another_profiles_folder(study_dir: str, profile: str) -> None:
+    """A `ValueError` when `study_dir` holds the table of another profile: a study's folder
+    keeps one profile's table, runs file, meta and exports (its runs live apart, in
+    `runs/<profile>/`), so this invocation would replace them and their history."""
+    meta_path = os.path.join(study_dir, META_NAME)
+    if not os.path.exists(meta_path):
+        return
+    with open(meta_path) as stream:
+        held = json.load(stream).get("profile")
+    if held not in (None, profile):
+        raise ValueError(f"{study_dir} holds the study's {held!r} table; the {profile!r} "
+                         f"profile's would replace it: pass another --out")
 
 
 def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:

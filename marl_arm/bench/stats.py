@@ -17,6 +17,8 @@ rliable still draws every resample, at a tenth of the cost.
 from __future__ import annotations
 
 import contextlib
+import itertools
+import math
 
 import numpy as np
 from rliable import library
@@ -121,6 +123,38 @@ def iqm_difference(scores_x, scores_y, reps: int = BOOTSTRAP_REPS, seed: int = B
     return _two_sample_interval(
         "iqm_difference", lambda a, b: _iqm(a) - _iqm(b),
         scores_x, scores_y, reps, seed)
+
+
+EXACT_PERMUTATIONS = 200_000  # splits enumerated exactly up to this many (10 vs 10: 184,756)
+PERMUTATION_SEED = 0
+
+
+def improvement_p_value(scores_x, scores_y, samples: int = 100_000,
+                        seed: int = PERMUTATION_SEED) -> float:
+    """Two-sided p-value of the permutation test of P(X > Y) = 0.5: the share of the ways to
+    split the pooled runs into groups of X's and Y's sizes whose probability of improvement is
+    at least as far from 0.5 as the observed one. Exact (every split) up to
+    `EXACT_PERMUTATIONS` splits, else over `samples` seeded random splits ((hits + 1) /
+    (samples + 1)). Unlike the bootstrap interval, it holds its 5% at a few seeds a side:
+    at 5 vs 5 the smallest p-value is 2/252, at 3 vs 3 it is 2/20 (no split is significant).
+    `scores_x` and `scores_y` are 1-D and finite."""
+    x, y = (np.asarray(v, dtype=float).ravel() for v in (scores_x, scores_y))
+    pooled = np.concatenate([x, y])
+    # beats[i, j]: what run i scores against run j in the U statistic (1, a half, or 0)
+    beats = (pooled[:, None] > pooled[None, :]) + 0.5 * (pooled[:, None] == pooled[None, :])
+    total = math.comb(pooled.size, x.size)
+    if total <= EXACT_PERMUTATIONS:
+        members = np.zeros((total, pooled.size))
+        for row, chosen in enumerate(itertools.combinations(range(pooled.size), x.size)):
+            members[row, list(chosen)] = 1.0
+    else:
+        order = np.random.default_rng(seed).random((samples, pooled.size)).argsort(axis=1)
+        members = (order < x.size).astype(float)
+    # U of each split: pairs (i in X, j in Y) of beats, over all pairs
+    u = np.einsum("si,ij,sj->s", members, beats, 1.0 - members) / (x.size * y.size)
+    observed = abs(_improvement(x.reshape(-1, 1), y.reshape(-1, 1)) - 0.5)
+    hits = int((np.abs(u - 0.5) >= observed - 1e-12).sum())
+    return hits / total if total <= EXACT_PERMUTATIONS else (hits + 1) / (samples + 1)
 
 
 def improvement_matrix(scores: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

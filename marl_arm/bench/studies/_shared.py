@@ -21,9 +21,9 @@ SCHEME_LABELS = {"single": "single", "vector": "vectorized", "joint": "joint-as-
 
 # Frames per run of every state study under `quick` (sweep, action-space, replay, joints): at
 # 15,000 dqn and vdn reached 80% in 3 of 5 seeds (results/speed/learning-check/), short of
-# converging; on state dqn passes 0.8 by about 20,000. One budget for all, so that a row at the
-# sweep's picks is the sweep's own run at its seeds (bench/reuse.py), the joints study's m=3 rows
-# the action-space study's.
+# converging; on state dqn passes 0.8 by about 20,000. One budget for all, so that the sweep
+# tunes at the budget the tuned studies train, and the joints study's m=3 rows are the
+# action-space study's (bench/reuse.py).
 STATE_QUICK_FRAMES = 30_000
 STATE_PAPER_FRAMES = 300_000
 

@@ -30,7 +30,7 @@ from marl_arm.bench.study import (
 from marl_arm.bench.tables import FRAMES_TO, ROW, SEEDS, STEPS, SUCCESS, TRAIN_MIN, RowGroup, column
 from marl_arm.bench.tuning import PICK_RULE, PICKS_NAME, pick_configurations, picks_note
 
-SWEEP_LRS = (3e-4, 1e-3, 3e-3)  # Adam learning rates: the default, and half a decade each side
+SWEEP_LRS = (3e-4, 1e-3, 3e-3)  # Adam learning rates: the default and up to a decade above
 _VALUE_KNOB = {"n_steps": (1, 3)}        # n-step returns: how far each TD target looks
 _POLICY_KNOB = {"ppo_epochs": (4, 10)}   # passes over each batch (Stable-Baselines3's is 10)
 _KNOB = {"dqn": _VALUE_KNOB, "iql": _VALUE_KNOB, "vdn": _VALUE_KNOB, "qmix": _VALUE_KNOB,
