@@ -146,3 +146,20 @@ def test_the_readme_joints_table_quotes_the_committed_joints_table():
     assert quoted and quoted == {m: {k: expected[m][k] for k in ("dqn", "vdn", "scripted")}
                                  for m in quoted}
     assert set(quoted) == set(expected)
+
+
+def test_the_calibration_benchmark_asks_each_rule_what_the_harness_asks():
+    """`benchmarks/verdict_calibration.py` scores the rules on one pair of rows as the harness
+    would: the example the bootstrap alone calls, and the verdict does not."""
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+    import numpy as np
+    from verdict_calibration import calls
+
+    clear = calls(np.array(CLEARLY_BETTER), np.array(CLEARLY_WORSE))
+    assert clear == {"bootstrap P interval": 1, "both bootstrap intervals": 1, "the verdict": 1}
+    close = calls(np.array([0.79, 0.71, 0.76, 0.93, 0.88]),
+                  np.array([0.66, 0.51, 0.65, 0.61, 0.90]))
+    assert close == {"bootstrap P interval": 1, "both bootstrap intervals": 0, "the verdict": 0}
