@@ -171,3 +171,37 @@ def test_each_family_learns_from_shifted_minibatches(tmp_path, monkeypatch, algo
                                   for p in trainer.agent.loss.parameters()])
     assert calls and {c for c in calls if c[0]} == {(2, algo == "iql")}
     assert not torch.equal(weights[0], weights[2])
+
+
+@pytest.mark.parametrize("algo,changes", [("ppo", {}), ("ippo", {}),
+                                          ("ppo", {"continuous": True})])
+def test_ppo_on_shifted_images_starts_each_batch_at_a_ratio_of_one(tmp_path, algo, changes):
+    """The ratio's old policy sees the same shifted images as the new one: before a step the
+    loss's ratio is exactly 1 (the collected log-probabilities, of the unshifted images, would
+    not give it), and on the collected images the old policy's log-probabilities are the
+    collected ones."""
+    from marl_arm.trainers.batched_env import ArmGraspBatchEnv
+    from marl_arm.trainers.trainer import build_agent
+
+    config = TrainConfig.from_options(algo=algo, **{**TINY_PIXELS, **changes}, augment_pad=4,
+                                      out=str(tmp_path))
+    torch.manual_seed(0)
+    agent = build_agent(config)
+    with torch.no_grad():  # a sharper policy than at initialisation, as training makes it
+        for layer in agent.policy.modules():
+            if isinstance(layer, torch.nn.Linear):
+                layer.weight.mul_(30.0)
+    env = ArmGraspBatchEnv(config.face, config.env, [0, 1], with_state=True)
+    with torch.no_grad():  # as the collector acts
+        rollout = env.rollout(8, agent.collector_policy, break_when_any_done=False)
+    data = agent.process_batch(rollout).reshape(-1)
+    env.close()
+    old = agent.loss.actor_network_params.detach().clone()
+    collected = data[agent.loss.tensor_keys.sample_log_prob]
+    torch.testing.assert_close(agent._log_prob(data, old), collected, rtol=1e-4, atol=1e-4)
+    shifted = shift_observations(data, agent.keys.observation, 4,
+                                 shared_image=agent.face == "joint")
+    stale = agent.loss(shifted.clone())["kl_approx"]
+    shifted.set(agent.loss.tensor_keys.sample_log_prob, agent._log_prob(shifted, old))
+    assert float(agent.loss(shifted)["kl_approx"]) == 0.0
+    assert abs(float(stale)) > 1e-4

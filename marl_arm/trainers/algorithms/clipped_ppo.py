@@ -186,19 +186,33 @@ class ClippedPPO(Algorithm):
         return batch
 
     def learn(self, data: TensorDictBase, optimizer: torch.optim.Optimizer) -> list[float]:
-        """`ppo_epochs` passes over `data` in shuffled minibatches of `batch_size`."""
+        """`ppo_epochs` passes over `data` in shuffled minibatches of `batch_size`. With
+        `augment_pad`, the policy's parameters as the batch left them are kept for the ratio's
+        old policy (`update`)."""
         config, losses = self.config, []
+        old_policy = (self.loss.actor_network_params.detach().clone()
+                      if config.algorithm.augment_pad else None)
         for _ in range(config.algorithm.ppo_epochs):
             for index in torch.randperm(len(data)).split(config.batch_size):
-                losses.append(self.update(data[index].to(config.device), optimizer))
+                losses.append(self.update(data[index].to(config.device), optimizer, old_policy))
         return losses
 
-    def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer) -> float:
+    def update(self, minibatch: TensorDictBase, optimizer: torch.optim.Optimizer,
+               old_policy: TensorDictBase | None = None) -> float:
         """One step of the clipped objective, the critic and the entropy bonus, on shifted
-        images with `augment_pad` (the advantages stay those of the unshifted batch)."""
+        images with `augment_pad` (the advantages stay those of the unshifted batch).
+
+        The ratio's old log-probabilities are then those of `old_policy` (the actor's
+        parameters before this batch's first step) on the same shifted images: the collected
+        ones are of the unshifted images, so their ratio to the new policy's on a shifted one
+        is not 1 even before a step, and the clip would act on the shift, not on the update
+        (DrAC, Raileanu et al., 2021)."""
         minibatch = shift_observations(minibatch, self.keys.observation,
                                        self.config.algorithm.augment_pad,
                                        shared_image=self.face == "joint")
+        if old_policy is not None:
+            minibatch.set(self.loss.tensor_keys.sample_log_prob,
+                          self._log_prob(minibatch, old_policy))
         losses = self.loss(minibatch)
         loss = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
         if self.probe is not None:
@@ -208,6 +222,13 @@ class ClippedPPO(Algorithm):
         torch.nn.utils.clip_grad_norm_(self.loss.parameters(), GRADIENT_CLIP_NORM)
         optimizer.step()
         return float(loss.detach())
+
+    def _log_prob(self, minibatch: TensorDictBase, params: TensorDictBase) -> torch.Tensor:
+        """The log-probability of the minibatch's actions under the actor with `params`, shaped
+        as the collected one: (B,) on the single-agent faces, (B, m) on the joint face."""
+        actor = self.loss.actor_network
+        with torch.no_grad(), params.to_module(actor):
+            return actor.get_dist(minibatch).log_prob(minibatch[self.keys.action])
 
     def after_batch(self, frames: int) -> dict:
         """The probe's error over the batch's updates, cm (nothing without the probe)."""
