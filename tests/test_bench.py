@@ -835,3 +835,28 @@ def test_a_profile_does_not_write_over_another_profiles_table(smoke, tmp_path):
                                          r"profile's would replace it: pass another --out"):
         _bench("replay", tmp_path)
     assert (tmp_path / "replay" / "table.md").read_text() == before
+
+
+def test_rerun_stale_starts_afresh_an_unfinished_run_that_began_with_other_code(smoke, tmp_path):
+    """A run interrupted under other training code (its checkpoint and the hash it started
+    with are another code's): a plain bench resumes it and its result says "mixed"; with
+    `--rerun-stale` it is trained from scratch to today's seeded result."""
+    from marl_arm.bench.jobs import read_result
+    from marl_arm.trainers.checkpoint import has_checkpoint
+
+    study = "replay"
+    for rerun_stale in (False, True):
+        out = tmp_path / str(rerun_stale)
+        shutil.copytree(smoke / study, out / study)
+        job = next(j for j in plan_jobs(study, "smoke", None, str(out)) if j["kind"] == "train"
+                   and has_checkpoint(j["run_dir"]))  # trained, not taken from another study
+        os.remove(os.path.join(job["run_dir"], "result.json"))  # its checkpoint stays
+        with open(os.path.join(job["run_dir"], "code_hash.txt"), "w") as stream:
+            stream.write("0" * 64 + "\n")
+        _bench(study, out, rerun_stale=rerun_stale)
+        trained_with = read_result(job)["code_hash"]
+        if rerun_stale:
+            assert trained_with == code_hash(job["train"]["algo"])
+            assert _comparable_rows(out / study) == _comparable_rows(smoke / study)
+        else:
+            assert trained_with.startswith("mixed:000000000000+")

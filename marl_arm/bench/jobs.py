@@ -8,7 +8,9 @@ study's finished run is the same run (`marl_arm.bench.reuse`). The result record
 `code_hash` of the training code that trained it (`marl_arm.bench.freshness`), or `mixed:...`
 when the run was resumed under other code than it started with. A finished job whose hash is
 not its algorithm's current one is stale (`is_stale`); a job marked `rerun_stale` retrains it
-from scratch, its old result kept aside (`result.stale.json`) until the new one is written.
+from scratch, its old result kept aside (`result.stale.json`) until the new one is written, and
+starts an unfinished run afresh whose checkpoint came from other code (resumed, it would finish
+"mixed", stale on arrival).
 """
 from __future__ import annotations
 
@@ -158,6 +160,8 @@ def run_job(job: dict, wait: bool = True) -> dict:
         # checked under the claim: another invocation may have run it
         if job.get("rerun_stale") and is_stale(job):
             _retire(job)
+        elif job.get("rerun_stale") and not is_finished(job) and _started_with_other_code(job):
+            _clear(job)  # resumed, its result would be "mixed", stale on arrival
         if is_finished(job):
             return read_result(job)
         from marl_arm.atomic import write_json_atomic
@@ -182,9 +186,36 @@ def run_job(job: dict, wait: bool = True) -> dict:
 
 def _retire(job: dict) -> None:
     """Make stale `job`'s directory a fresh start: what its old training left removed
-    (checkpoints, metrics, the hash it started with: nothing of the old code is resumed),
-    then, last, its result moved aside to `STALE_RESULT_NAME`. Killed midway, the directory
-    is still finished and stale; killed after, it is a fresh start that has lost no result."""
+    (`_clear`: nothing of the old code is resumed), then, last, its result moved aside to
+    `STALE_RESULT_NAME`. Killed midway, the directory is still finished and stale; killed
+    after, it is a fresh start that has lost no result."""
+    _clear(job)
+    os.replace(result_path(job), os.path.join(job["run_dir"], STALE_RESULT_NAME))
+
+
+def _started_with(job: dict) -> str | None:
+    """The code hash `job`'s directory started with, where it holds a checkpoint to resume
+    (None: the run starts afresh)."""
+    from marl_arm.trainers.checkpoint import has_checkpoint
+
+    path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
+    if not (os.path.exists(path) and has_checkpoint(job["run_dir"])):
+        return None
+    with open(path) as stream:
+        return stream.read().strip()
+
+
+def _started_with_other_code(job: dict) -> bool:
+    """Whether unfinished `job` would resume from a checkpoint of other training code than
+    its algorithm's current code."""
+    started = _started_with(job)
+    return started is not None and started != process_code_hash(
+        job["train"]["algo"] if job["kind"] == "train" else None)
+
+
+def _clear(job: dict) -> None:
+    """Remove what training left in `job`'s directory (checkpoints, metrics, the hash it
+    started with), keeping its result, a stale result and the claim."""
     from marl_arm.locks import LOCK_NAME
 
     for name in os.listdir(job["run_dir"]):
@@ -195,7 +226,6 @@ def _retire(job: dict) -> None:
             shutil.rmtree(path)
         else:
             os.remove(path)
-    os.replace(result_path(job), os.path.join(job["run_dir"], STALE_RESULT_NAME))
 
 
 @functools.lru_cache(maxsize=None)
@@ -211,17 +241,13 @@ def _trained_with(job: dict) -> str:
     """The code hash a job's result records: this process's, or "mixed:..." when the run was
     started under other code and resumed (its checkpoint came from that code). A directory
     without a checkpoint starts afresh, whatever hash an earlier start left in it."""
-    from marl_arm.trainers.checkpoint import has_checkpoint
+    from marl_arm.atomic import write_text_atomic
 
     current = process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
-    path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
-    if not os.path.exists(path) or not has_checkpoint(job["run_dir"]):
-        from marl_arm.atomic import write_text_atomic
-
-        write_text_atomic(path, current + "\n")
+    started = _started_with(job)
+    if started is None:
+        write_text_atomic(os.path.join(job["run_dir"], STARTED_WITH_NAME), current + "\n")
         return current
-    with open(path) as stream:
-        started = stream.read().strip()
     return current if started == current else f"mixed:{started[:12]}+{current[:12]}"
 
 
