@@ -451,8 +451,10 @@ def test_code_hash_at_a_commit_is_the_hash_of_its_checkout():
 def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(tmp_path):
     """Between the commit a study ran at and the checkout, only the PPO family's module
     changed: a table of dqn rows (and one of baselines) is current by the commit rule, one with
-    a ppo row is stale and names the file, and so is one whose rows are not known."""
-    from marl_arm.bench.freshness import stale_reason
+    a ppo run that commit trained is stale and names the file, and so is one whose rows are not
+    known; a ppo run retrained since (another hash) leaves that commit's PPO module out of it."""
+    from marl_arm.bench.freshness import _commit_reason, passed_over_changes
+    from marl_arm.provenance import code_hash_at
 
     git = _new_git_repo(tmp_path)
     algorithms = tmp_path / "marl_arm" / "trainers" / "algorithms"
@@ -465,31 +467,31 @@ def test_a_commit_that_changed_another_algorithms_module_leaves_a_study_current(
     (algorithms / "clipped_ppo.py").write_text("x = 2\n")
     (algorithms / "__init__.py").write_text("x = 2\n")  # the registry: no run executes it
     git("commit", "-qam", "the PPO family")
-
-    def reason(*algos, rows=True):
-        meta = {"code_hash": "any", "invocations": [{"git_commit": first}]}
-        runs = [{"label": a, "kind": "final", "algo": a, "code_hash": "any"} for a in algos]
-        runs.append({"label": "random", "kind": "baseline", "algo": None, "code_hash": "any"})
-        return stale_reason(meta, runs if rows else None, current="any", root=str(tmp_path))
-
-    assert reason("dqn") is None
-    assert reason() is None
-    from marl_arm.bench.freshness import passed_over_changes
-
     meta = {"invocations": [{"git_commit": first}]}
-    dqn_rows = [{"label": "dqn", "kind": "final", "algo": "dqn"}]
-    assert passed_over_changes(meta, dqn_rows, str(tmp_path)) == [
+
+    def run(algo, at=first):
+        return {"label": algo, "kind": "final", "algo": algo,
+                "code_hash": code_hash_at(at, algo, str(tmp_path)) if at else "0" * 64}
+
+    def reason(*runs, rows=True):
+        baseline = {"label": "random", "kind": "baseline", "algo": None, "code_hash": "any"}
+        return _commit_reason(meta, str(tmp_path), [*runs, baseline] if rows else None)
+
+    assert reason(run("dqn")) is None
+    assert reason() is None
+    assert passed_over_changes(meta, [run("dqn")], str(tmp_path)) == [
         (first, ["marl_arm/trainers/algorithms/__init__.py",
                  "marl_arm/trainers/algorithms/clipped_ppo.py"])]  # for its table to name
-    assert passed_over_changes(meta, [{**dqn_rows[0], "algo": "ppo"}], str(tmp_path)) == []
-    assert reason("dqn", "ppo").endswith(
+    assert passed_over_changes(meta, [run("ppo")], str(tmp_path)) == []
+    assert reason(run("dqn"), run("ppo")).endswith(
         "differs from this checkout's in marl_arm/trainers/algorithms/clipped_ppo.py; rerun it "
         "to make it current")
+    assert reason(run("dqn"), run("ppo", at=None)) is None  # ppo retrained at another commit
     assert "clipped_ppo.py" in reason(rows=False)
-    assert "clipped_ppo.py" in reason("dqn", "no-such-algo")  # unknown: every module counts
+    assert "clipped_ppo.py" in reason(run("dqn"), {**run("dqn"), "algo": "no-such-algo"})
     (algorithms / "base.py").write_text("x = 2\n")  # every algorithm's base
     git("commit", "-qam", "the base")
-    assert "base.py" in reason("dqn")
+    assert "base.py" in reason(run("dqn"))
 
 
 def test_each_run_says_whether_it_was_trained_with_the_current_code():

@@ -11,9 +11,11 @@ other code (or with none recorded). A study none of whose runs recorded a hash f
 covered all of `marl_arm/` and so never matches now. A study is stale too when one of its
 invocations ran at a commit whose training code differs from this checkout's in a file its runs
 execute (the commit is what a reader can check out and rerun): the shared training code, or an
-algorithm module of one of its rows' algorithms, the files `code_hash` reads for them; a change
-to another algorithm's module leaves it current. `marl-arm bench` and `marl-arm plot` say when
-a study is stale.
+algorithm module of an algorithm whose runs that commit trained (a finished run records that
+commit's hash of its algorithm), the files `code_hash` reads for them; a change to another
+algorithm's module leaves it current, and so does one to the module of an algorithm whose runs
+were all retrained at a later commit (a study retrained piecemeal after a change to one family).
+`marl-arm bench` and `marl-arm plot` say when a study is stale.
 """
 from __future__ import annotations
 
@@ -41,7 +43,7 @@ def stale_reason(meta: dict, rows: list[dict] | None = None,
     run was trained with the current code of its algorithm (`current`, if given, stands for
     the current code of every algorithm and of the metadata) at a commit whose training code
     is that of the checkout at `root` (default: this one)."""
-    return _hash_reason(meta, rows, current) or _commit_reason(meta, root, _study_modules(rows))
+    return _hash_reason(meta, rows, current) or _commit_reason(meta, root, rows)
 
 
 def _hash_reason(meta: dict, rows: list[dict] | None, current: str | None) -> str | None:
@@ -103,6 +105,28 @@ def _study_modules(rows: list[dict] | None) -> set[str] | None:
     return modules
 
 
+def _commit_modules(commit: str, rows: list[dict] | None, root: str | None) -> set[str] | None:
+    """The algorithm modules of the runs among `rows` that `commit` trained: those of each
+    algorithm with a finished run whose recorded hash is `commit`'s code of that algorithm
+    (`code_hash_at`). A run another commit trained does not make `commit`'s copy of its
+    algorithm's module matter. None (every module) where that is unknown: no rows, an algorithm
+    no longer registered; the study's modules where git cannot read `commit`."""
+    if rows is None:
+        return None
+    runs = {(row.get("algo"), row.get("code_hash")) for row in rows if row["kind"] == "final"}
+    modules: set[str] = set()
+    for algo in {algo for algo, _ in runs}:
+        try:
+            own, at_commit = algorithm_modules(algo), code_hash_at(commit, algo, root)
+        except ValueError:
+            return None
+        if at_commit is None:
+            return _study_modules(rows)
+        if (algo, at_commit) in runs:
+            modules |= own
+    return modules
+
+
 def _bears_on(path: str, modules: set[str] | None) -> bool:
     """Whether a change to the training file `path` (repository-relative, "/") changes what
     runs that execute the algorithm `modules` (None: all of them) compute."""
@@ -112,13 +136,14 @@ def _bears_on(path: str, modules: set[str] | None) -> bool:
     return name in SHARED_ALGORITHM_FILES or path in modules
 
 
-def _commit_reason(meta: dict, root: str | None, modules: set[str] | None) -> str | None:
+def _commit_reason(meta: dict, root: str | None, rows: list[dict] | None) -> str | None:
     """`stale_reason` by the commits of the study's invocations, those its header names (a run
     records its code's hash, not its commit), counting only the changed files that bear on
-    runs of the algorithm `modules` (`_bears_on`). Passed over, where the hashes alone decide:
-    a commit the clone lacks, and a `-dirty` one, whose uncommitted training code only the
-    runs' hashes record (its commit's files are not what trained them)."""
+    the runs of `rows` each commit trained (`_commit_modules`, `_bears_on`). Passed over, where
+    the hashes alone decide: a commit the clone lacks, and a `-dirty` one, whose uncommitted
+    training code only the runs' hashes record (its commit's files are not what trained them)."""
     for commit, changed in _commit_changes(meta, root):
+        modules = _commit_modules(commit, rows, root) if changed else set()
         bearing = [path for path in changed if _bears_on(path, modules)]
         if bearing:
             return (f"trained at commit {commit[:12]}, whose training code differs from this "
@@ -131,9 +156,9 @@ def passed_over_changes(meta: dict, rows: list[dict] | None,
     """(commit, changed files) of each invocation whose commit's training code differs from
     the checkout's at `root` only in files the study's runs do not execute: what the commit
     rule passed over, for the table to name."""
-    modules = _study_modules(rows)
     return [(commit, changed) for commit, changed in _commit_changes(meta, root)
-            if changed and not any(_bears_on(path, modules) for path in changed)]
+            if changed and not any(_bears_on(path, _commit_modules(commit, rows, root))
+                                   for path in changed)]
 
 
 def _commit_changes(meta: dict, root: str | None):
