@@ -681,7 +681,7 @@ def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_
     run again, the run is trained from scratch (not resumed: its result would say "mixed") to
     the seeded result of today's code, the table is current, and no other run was touched."""
     from marl_arm.atomic import write_json_atomic
-    from marl_arm.bench.jobs import STALE_RESULT_NAME, read_result
+    from marl_arm.bench.jobs import STALE_RESULT_NAME, process_commit, read_result
 
     study = "replay"
     shutil.copytree(smoke / study, tmp_path / study)
@@ -705,10 +705,67 @@ def test_rerun_stale_retrains_a_run_of_other_code_from_scratch_and_a_kill_keeps_
         assert json.load(stream) == old
     cli_main(argv)
     assert read_result(job)["code_hash"] == code_hash(job["train"]["algo"])
+    assert read_result(job)["commit"] == process_commit()
     assert not os.path.exists(os.path.join(job["run_dir"], STALE_RESULT_NAME))
     assert {d: os.stat(os.path.join(d, "result.json")).st_mtime_ns for d in others} == others
     assert _comparable_rows(tmp_path / study) == _comparable_rows(smoke / study)
     assert "**Current**" in (tmp_path / study / "table.md").read_text()
+
+
+def test_rerun_stale_keeps_a_stale_run_trained_at_a_commit_this_checkout_does_not_descend_from(
+        smoke, tmp_path, capsys):
+    """Two checkouts share a results folder and a later one retrained a run with its newer
+    code: from this checkout the run is stale (other code), but it was trained at a commit this
+    checkout does not descend from, so `--rerun-stale` keeps it and says so, and `--status`
+    says why; the table calls it stale all the same."""
+    from marl_arm.atomic import write_json_atomic
+    from marl_arm.bench.jobs import read_result
+    from marl_arm.bench.status import run_status
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    job = next(j for j in plan_jobs(study, "smoke", None, str(tmp_path)) if j["kind"] == "train")
+    ahead = {**read_result(job), "code_hash": "0" * 64, "commit": "f" * 40}
+    write_json_atomic(os.path.join(job["run_dir"], "result.json"), ahead)
+    capsys.readouterr()
+    _bench(study, tmp_path, rerun_stale=True)
+    assert read_result(job) == ahead
+    assert "--rerun-stale keeps 1 stale run(s)" in capsys.readouterr().err
+    assert run_status(job) == ("stale", "trained with code 000000000000 at commit ffffffffffff, "
+                               "which this checkout does not descend from; --rerun-stale keeps it")
+    assert "**Stale**" in (tmp_path / study / "table.md").read_text()
+
+
+def test_a_commit_is_ahead_of_a_checkout_unless_the_checkout_descends_from_it(tmp_path):
+    """On a repository of a commit, its child and a branch off the first: from the first, the
+    child and the branch are ahead; from the child, the first is not (dirty or not), the branch
+    and a commit the repository lacks are; an unrecorded commit never is."""
+    from marl_arm.bench.jobs import _descends_from, trained_ahead
+
+    git = _new_git_repo(tmp_path)
+    (tmp_path / "a.txt").write_text("a")
+    git("add", "-A")
+    git("commit", "-qm", "first")
+    first = git("rev-parse", "HEAD")
+    git("checkout", "-qb", "side")
+    (tmp_path / "a.txt").write_text("side")
+    git("commit", "-qam", "side")
+    side = git("rev-parse", "HEAD")
+    git("checkout", "-q", first)
+    (tmp_path / "a.txt").write_text("child")
+    git("commit", "-qam", "child")
+    child = git("rev-parse", "HEAD")
+    git("checkout", "-q", first)
+    root = str(tmp_path)
+    _descends_from.cache_clear()  # its answers hold for a process whose checkout stays put
+    assert trained_ahead(child, root) and trained_ahead(side, root)
+    assert not trained_ahead(first, root)
+    git("checkout", "-q", child)
+    _descends_from.cache_clear()
+    assert not trained_ahead(first, root) and not trained_ahead(first + "-dirty", root)
+    assert trained_ahead(side, root) and trained_ahead("f" * 40, root)
+    assert not trained_ahead(None, root)
+    _descends_from.cache_clear()
 
 
 def test_rerun_stale_retrains_a_run_another_invocation_finished_with_other_code_meanwhile(

@@ -10,7 +10,10 @@ when the run was resumed under other code than it started with. A finished job w
 not its algorithm's current one is stale (`is_stale`); a job marked `rerun_stale` retrains it
 from scratch, its old result kept aside (`result.stale.json`) until the new one is written, and
 starts an unfinished run afresh whose checkpoint came from other code (resumed, it would finish
-"mixed", stale on arrival).
+"mixed", stale on arrival). A result (and a checkpoint) records the commit it was trained at as
+well: one of a commit this checkout does not descend from (a later one, another branch's, one
+its history lacks) is another checkout's newer work, which `rerun_stale` keeps
+(`is_retirable`), so an older checkout sharing the results folder does not undo it.
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ import shutil
 
 RESULT_NAME = "result.json"
 STALE_RESULT_NAME = "result.stale.json"  # a stale result, kept while its job is retrained
-STARTED_WITH_NAME = "code_hash.txt"  # the code hash a run directory's first start ran
+STARTED_WITH_NAME = "code_hash.txt"  # the code hash and commit a run directory's first start ran
 
 
 def result_path(job: dict) -> str:
@@ -42,14 +45,38 @@ def is_stale(job: dict) -> bool:
 def trained_with_other_code(job: dict, result: dict) -> bool:
     """Whether `job`'s `result` records other training code than its algorithm's current
     code, or none."""
-    return result.get("code_hash") != process_code_hash(
-        job["train"]["algo"] if job["kind"] == "train" else None)
+    return result.get("code_hash") != process_code_hash(_algo(job))
+
+
+def is_retirable(job: dict) -> bool:
+    """Whether `rerun_stale` retrains finished `job`: it is stale, and was trained at a commit
+    this checkout descends from (or at none recorded: before commits were, or by a checkout
+    without git). A stale result of any other commit is newer work than this checkout's, kept."""
+    result = finished_result(job)
+    return (result is not None and trained_with_other_code(job, result)
+            and not trained_ahead(result.get("commit")))
+
+
+def stale_and_ahead(job: dict) -> str | None:
+    """The commit finished `job` was trained at where it is stale but not retirable (a commit
+    this checkout does not descend from); None otherwise."""
+    result = finished_result(job)
+    if result is None or not trained_with_other_code(job, result):
+        return None
+    return result["commit"] if trained_ahead(result.get("commit")) else None
+
+
+def trained_ahead(commit: str | None, root: str | None = None) -> bool:
+    """Whether `commit` (a result's or a checkpoint's, `-dirty` or not) is one the checkout at
+    `root` (default: this one) does not descend from: a later commit, another branch's, or one
+    its history lacks. None (not recorded) is not."""
+    return commit is not None and not _descends_from(commit.removesuffix("-dirty"), root)
 
 
 def needs_running(job: dict, rerun_stale: bool = False) -> bool:
     """Whether running `job` trains (or evaluates) anything: it is unfinished, or stale and
-    `rerun_stale` asks for it to be trained again."""
-    return not is_finished(job) or (rerun_stale and is_stale(job))
+    `rerun_stale` asks for it to be trained again (`is_retirable`)."""
+    return not is_finished(job) or (rerun_stale and is_retirable(job))
 
 
 def config_differences(job: dict) -> list[str]:
@@ -158,7 +185,7 @@ def run_job(job: dict, wait: bool = True) -> dict:
     owner = claim(job["run_dir"], wait=wait)
     try:
         # checked under the claim: another invocation may have run it
-        if job.get("rerun_stale") and is_stale(job):
+        if job.get("rerun_stale") and is_retirable(job):
             _retire(job)
         elif job.get("rerun_stale") and not is_finished(job) and _started_with_other_code(job):
             _clear(job)  # resumed, its result would be "mixed", stale on arrival
@@ -174,7 +201,7 @@ def run_job(job: dict, wait: bool = True) -> dict:
         if result is None:
             trained_with = _trained_with(job)
             result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
-                      "code_hash": trained_with}
+                      "code_hash": trained_with, "commit": process_commit()}
         write_json_atomic(result_path(job), result)
         stale = os.path.join(job["run_dir"], STALE_RESULT_NAME)
         if os.path.exists(stale):
@@ -193,24 +220,27 @@ def _retire(job: dict) -> None:
     os.replace(result_path(job), os.path.join(job["run_dir"], STALE_RESULT_NAME))
 
 
-def _started_with(job: dict) -> str | None:
-    """The code hash `job`'s directory started with, where it holds a checkpoint to resume
-    (None: the run starts afresh)."""
+def _started_with(job: dict) -> tuple[str, str | None] | None:
+    """(code hash, commit or None) that `job`'s directory started with, where it holds a
+    checkpoint to resume (None: the run starts afresh). The file's first line is the hash,
+    its second the commit (absent where it was written before commits were)."""
     from marl_arm.trainers.checkpoint import has_checkpoint
 
     path = os.path.join(job["run_dir"], STARTED_WITH_NAME)
     if not (os.path.exists(path) and has_checkpoint(job["run_dir"])):
         return None
     with open(path) as stream:
-        return stream.read().strip()
+        lines = stream.read().split()
+    return lines[0], (lines[1] if len(lines) > 1 else None)
 
 
 def _started_with_other_code(job: dict) -> bool:
     """Whether unfinished `job` would resume from a checkpoint of other training code than
-    its algorithm's current code."""
+    its algorithm's current code, started at a commit this checkout descends from (one started
+    ahead of it is another checkout's newer run, left to resume there)."""
     started = _started_with(job)
-    return started is not None and started != process_code_hash(
-        job["train"]["algo"] if job["kind"] == "train" else None)
+    return (started is not None and started[0] != process_code_hash(_algo(job))
+            and not trained_ahead(started[1]))
 
 
 def _clear(job: dict) -> None:
@@ -237,18 +267,54 @@ def process_code_hash(algo: str | None) -> str:
     return code_hash(algo)
 
 
+@functools.lru_cache(maxsize=None)
+def process_commit() -> str | None:
+    """This checkout's commit (`provenance.git_commit`) as this process first read it."""
+    from marl_arm.provenance import git_commit
+
+    return git_commit()
+
+
+@functools.lru_cache(maxsize=None)
+def _descends_from(commit: str, root: str | None = None) -> bool:
+    """Whether the checkout at `root` (default: this one) is at `commit` or at a later commit
+    of its line; False for a commit its history lacks. True where there is no git to ask:
+    nothing can be judged newer there."""
+    import subprocess
+
+    from marl_arm.provenance import REPO_ROOT
+
+    def git(*args: str) -> int:
+        return subprocess.run(["git", *args], cwd=root or REPO_ROOT,
+                              capture_output=True).returncode
+
+    try:
+        answer = git("merge-base", "--is-ancestor", commit, "HEAD")
+        if answer not in (0, 1) and git("rev-parse", "--is-inside-work-tree") != 0:
+            return True  # not a git checkout
+    except OSError:  # no git installed
+        return True
+    return answer == 0
+
+
+def _algo(job: dict) -> str | None:
+    """The algorithm `job` trains; None for a baseline (its code is the shared code alone)."""
+    return job["train"]["algo"] if job["kind"] == "train" else None
+
+
 def _trained_with(job: dict) -> str:
     """The code hash a job's result records: this process's, or "mixed:..." when the run was
     started under other code and resumed (its checkpoint came from that code). A directory
     without a checkpoint starts afresh, whatever hash an earlier start left in it."""
     from marl_arm.atomic import write_text_atomic
 
-    current = process_code_hash(job["train"]["algo"] if job["kind"] == "train" else None)
+    current = process_code_hash(_algo(job))
     started = _started_with(job)
     if started is None:
-        write_text_atomic(os.path.join(job["run_dir"], STARTED_WITH_NAME), current + "\n")
+        write_text_atomic(os.path.join(job["run_dir"], STARTED_WITH_NAME),
+                          f"{current}\n{process_commit() or ''}\n")
         return current
-    return current if started == current else f"mixed:{started[:12]}+{current[:12]}"
+    return current if started[0] == current else f"mixed:{started[0][:12]}+{current[:12]}"
 
 
 def _train(job: dict) -> dict:

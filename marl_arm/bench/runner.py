@@ -30,10 +30,12 @@ from tqdm import tqdm
 from marl_arm.bench.jobs import (
     config_differences,
     is_finished,
-    is_stale,
+    is_retirable,
     needs_running,
     process_code_hash,
+    process_commit,
     run_job,
+    stale_and_ahead,
 )
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import META_NAME, write_report
@@ -154,6 +156,9 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
                for job in jobs if needs_running(job, options.rerun_stale)]
     for algo in {job["train"]["algo"] for job in pending if job["kind"] == "train"} | {None}:
         process_code_hash(algo)  # the code as it is now, not as a later checkout leaves it
+    process_commit()
+    if options.rerun_stale:
+        _say_kept(jobs)
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
@@ -248,13 +253,24 @@ def _refuse_another_profiles_folder(study_dir: str, profile: str) -> None:
                          f"profile's would replace it: pass another --out")
 
 
+def _say_kept(jobs: list[dict]) -> None:
+    """One line on stderr naming the stale runs `--rerun-stale` keeps: those trained at a
+    commit this checkout does not descend from (`jobs.is_retirable`)."""
+    kept = [(job, commit) for job in jobs if (commit := stale_and_ahead(job))]
+    if kept:
+        print(f"marl-arm bench: --rerun-stale keeps {len(kept)} stale run(s) trained at a commit "
+              f"this checkout does not descend from (e.g. {kept[0][1][:12]}, "
+              f"{os.path.basename(kept[0][0]['run_dir'])}): newer work than this checkout's; "
+              f"judge them from that commit or a later one", file=sys.stderr)
+
+
 def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:
     """A `ValueError` when a job's directory was trained with another config than the study
     now declares: its result (or checkpoint) would be reused under the wrong row. Under
     `rerun_stale` a finished stale run is not refused: it is retired and retrained as the row
     now has it (a row whose configuration came from a sweep that has since been rerun)."""
     for job in jobs:
-        if rerun_stale and is_stale(job):
+        if rerun_stale and is_retirable(job):
             continue
         differences = config_differences(job)
         if differences:

@@ -15,7 +15,7 @@ import json
 import os
 from collections import Counter, defaultdict
 
-from marl_arm.bench.jobs import finished_result, trained_with_other_code
+from marl_arm.bench.jobs import finished_result, trained_ahead, trained_with_other_code
 from marl_arm.locks import LOCK_NAME, holder_of, is_held
 from marl_arm.trainers.metrics import METRICS_NAME
 
@@ -30,6 +30,10 @@ def run_status(job: dict) -> tuple[str, str]:
     if result is not None:
         if trained_with_other_code(job, result):
             trained = (result.get("code_hash") or "unrecorded")[:12]
+            commit = result.get("commit")
+            if trained_ahead(commit):
+                return "stale", (f"trained with code {trained} at commit {commit[:12]}, which "
+                                 f"this checkout does not descend from; --rerun-stale keeps it")
             return "stale", f"trained with code {trained}; --rerun-stale retrains it"
         final = result.get("final", {})
         return "finished", (f"success {final['success_rate']:.2f}"
