@@ -45,7 +45,7 @@ def is_stale(job: dict) -> bool:
 def trained_with_other_code(job: dict, result: dict) -> bool:
     """Whether `job`'s `result` records other training code than its algorithm's current
     code, or none."""
-    return result.get("code_hash") != process_code_hash(_algo(job))
+    return result.get("code_hash") != process_code_hash(job_algo(job))
 
 
 def is_retirable(job: dict) -> bool:
@@ -239,7 +239,7 @@ def _started_with_other_code(job: dict) -> bool:
     its algorithm's current code, started at a commit this checkout descends from (one started
     ahead of it is another checkout's newer run, left to resume there)."""
     started = _started_with(job)
-    return (started is not None and started[0] != process_code_hash(_algo(job))
+    return (started is not None and started[0] != process_code_hash(job_algo(job))
             and not trained_ahead(started[1]))
 
 
@@ -297,7 +297,7 @@ def _descends_from(commit: str, root: str | None = None) -> bool:
     return answer == 0
 
 
-def _algo(job: dict) -> str | None:
+def job_algo(job: dict) -> str | None:
     """The algorithm `job` trains; None for a baseline (its code is the shared code alone)."""
     return job["train"]["algo"] if job["kind"] == "train" else None
 
@@ -308,7 +308,7 @@ def _trained_with(job: dict) -> str:
     without a checkpoint starts afresh, whatever hash an earlier start left in it."""
     from marl_arm.atomic import write_text_atomic
 
-    current = process_code_hash(_algo(job))
+    current = process_code_hash(job_algo(job))
     started = _started_with(job)
     if started is None:
         write_text_atomic(os.path.join(job["run_dir"], STARTED_WITH_NAME),

@@ -106,10 +106,10 @@ def _previous_invocations(meta_path: str, profile: str, budget: dict,
 
 def _run_hashes(jobs: list[dict]) -> list[tuple[str | None, str | None]]:
     """(algo, or None for a baseline; the code hash its result recorded) of each finished job."""
-    from marl_arm.bench.jobs import finished_result
+    from marl_arm.bench.jobs import finished_result, job_algo
 
     results = ((job, finished_result(job)) for job in jobs)
-    return [(job["train"]["algo"] if job["kind"] == "train" else None, result.get("code_hash"))
+    return [(job_algo(job), result.get("code_hash"))
             for job, result in results if result is not None]
 
 
