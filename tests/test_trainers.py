@@ -61,12 +61,38 @@ def test_a_seeded_run_learns_exactly_the_reference_curve(tmp_path, case):
     assert os.listdir(os.path.join(out, "tensorboard"))
 
 
-def test_prioritized_replay_updates_the_priorities(tmp_path):
-    trainer = Trainer(tiny(tmp_path, prioritized=True, frames=100, eval_every=100))
+@pytest.mark.parametrize("algo", ["dqn", "iql", "vdn", "qmix"])
+def test_prioritized_replay_updates_the_priorities(tmp_path, algo):
+    trainer = Trainer(tiny(tmp_path, algo, prioritized=True, frames=100, eval_every=100))
     trainer.run()
     stored = len(trainer.buffer)
     priorities = trainer.buffer.sampler._sum_tree[torch.arange(stored)]
     assert stored == 100 and torch.as_tensor(priorities).unique().numel() > 10
+
+
+@pytest.mark.parametrize("algo", ["dqn", "vdn", "qmix"])
+def test_a_prioritized_td_loss_is_the_importance_weighted_mean(tmp_path, algo):
+    """A minibatch whose importance weights are all on one transition has that transition's
+    loss; equal weights give the plain mean (`iql` weighs each agent as its transition:
+    `IQL.update`, run by the test above)."""
+    trainer = Trainer(tiny(tmp_path, algo, prioritized=True, frames=100, eval_every=100))
+    trainer.run()
+    loss = trainer.agent.loss
+    minibatch = trainer.buffer.sample()
+    with torch.no_grad():
+        plain = float(loss(minibatch.exclude("priority_weight"))["loss"])
+        even = float(loss(minibatch.set("priority_weight", torch.full((len(minibatch),), 0.3)))
+                     ["loss"])
+        alone = float(loss(minibatch.set("priority_weight", torch.eye(len(minibatch))[2]))
+                      ["loss"])
+        third = float(loss(minibatch[2:3].exclude("priority_weight"))["loss"])
+    assert math.isclose(even, plain, rel_tol=1e-5) and math.isclose(alone, third, rel_tol=1e-5)
+    assert not math.isclose(alone, plain, rel_tol=1e-3)
+
+
+def test_prioritized_vdn_without_double_q_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="prioritized replay with vdn needs double_dqn"):
+        Trainer(tiny(tmp_path, "vdn", prioritized=True, double_dqn=False))
 
 
 def test_a_memmap_buffer_lives_in_files_that_read_back(tmp_path):
@@ -281,3 +307,20 @@ def test_state_standardisation_keeps_held_joints_and_far_reaches_in_range():
     sag[7] += 0.10           # grasp point x, 10 cm further out than the rollout's mean
     z = ((sag - mean) / std).abs()
     assert z.max() <= 2.0, z
+
+
+def test_the_replay_memory_guard_counts_every_image_channel(tmp_path, monkeypatch):
+    """A wrist camera's six channels need twice the memory of the tray camera's three: with
+    room for the three-channel buffer but not the six-channel one, the six is refused."""
+    import psutil
+
+    from marl_arm.trainers.trainer import build_agent
+
+    class Memory:
+        available = 4.5 * 2**30  # the 3-channel buffer's 2.3 GiB fit in 80% of it, 4.6 do not
+
+    monkeypatch.setattr(psutil, "virtual_memory", lambda: Memory())
+    options = dict(obs_type="pixels", model="cnn", buffer_size=100_000)
+    build_agent(tiny(tmp_path, **options))
+    with pytest.raises(ValueError, match=r"buffer_size 100000 needs about 4\.6 GiB"):
+        build_agent(tiny(tmp_path, **options, wrist_camera=True))

@@ -23,7 +23,7 @@ class ArmBody:
     """The pybullet body of `robot` in `client`, standing at the robot's base position.
 
     Args:
-        client: a `pybullet_utils.bullet_client.BulletClient` (one per scene).
+        client: a `marl_arm.sim.client.Client` (one per scene).
         robot: a `marl_arm.robots.Robot`.
     """
 

@@ -57,7 +57,7 @@ class Camera:
     """A fixed pinhole camera rendering square RGB (or RGB-D) images.
 
     Args:
-        client: the scene's `BulletClient`.
+        client: the scene's `marl_arm.sim.client.Client`.
         image_size: width and height of the image, pixels.
         view: a key of `CAMERA_VIEWS`.
     """
@@ -95,7 +95,7 @@ class WristCamera:
     """The camera on the gripper (the module's docstring), rendering square RGB images.
 
     Args:
-        client: the scene's `BulletClient`.
+        client: the scene's `marl_arm.sim.client.Client`.
         image_size: width and height of the image, pixels.
     """
 

@@ -10,16 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pybullet
 import pybullet_data
-from pybullet_utils.bullet_client import BulletClient
 
 from marl_arm.sim.arm import ArmBody
+from marl_arm.sim.client import Client
 
 
 class ArmKinematics:
     """Forward and inverse kinematics of the grasp point on a private copy of `robot`'s arm."""
 
     def __init__(self, robot):
-        self._p = BulletClient(connection_mode=pybullet.DIRECT)
+        self._p = Client(connection_mode=pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._arm = ArmBody(self._p, robot)
         self._robot = robot

@@ -19,7 +19,7 @@ class ObjectCache:
     """Bodies of object URDFs in one pybullet client, loaded on first use.
 
     Args:
-        client: the scene's `BulletClient`.
+        client: the scene's `marl_arm.sim.client.Client`.
         capacity: most bodies kept loaded (at least the objects placed per episode).
         rgba: colour given to every loaded body, or None to keep the URDF's.
     """

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 import pybullet_data
-from pybullet_utils.bullet_client import BulletClient
 
 from marl_arm.sim.arm import ArmBody
 from marl_arm.sim.assets import CUBE_RGBA, TRAY_URDF, object_urdfs
 from marl_arm.sim.camera import Camera, WristCamera
+from marl_arm.sim.client import Client
 from marl_arm.sim.kinematics import ArmKinematics
 from marl_arm.sim.objects import ObjectCache
 
@@ -91,7 +91,7 @@ class ArmScene:
         """Connect a fresh pybullet client and load the tray and the arm into it."""
         if self._p is not None:
             self._p.disconnect()
-        self._p = BulletClient(connection_mode=pybullet.GUI if self.spec.gui else pybullet.DIRECT)
+        self._p = Client(connection_mode=pybullet.GUI if self.spec.gui else pybullet.DIRECT)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._p.setPhysicsEngineParameter(deterministicOverlappingPairs=1,
                                           numSolverIterations=MOTION_SOLVER_ITERATIONS)

@@ -8,7 +8,9 @@ QMIX default) picks each agent's next action with the online network and evaluat
 target network, which reduces that bias.
 
 Shapes: `action_value` is `[*B, n_agents, n_actions]`, the chosen local values
-`[*B, n_agents, 1]`, the mixed value and the TD target `[*B]`.
+`[*B, n_agents, 1]`, the mixed value and the TD target `[*B]`. A minibatch of prioritized replay
+carries its importance weights (`priority_weight`, `[*B]`); the loss is then their weighted
+mean, as TorchRL's `DQNLoss` takes it (TorchRL's `QMixerLoss` ignores them).
 """
 from __future__ import annotations
 
@@ -66,4 +68,8 @@ class DoubleQMixerLoss(QMixerLoss):
         target = self.td_target(tensordict)
         tensordict.set(self.tensor_keys.priority, (value - target).detach().pow(2).unsqueeze(-1))
         loss = distance_loss(value, target, self.loss_function)
+        weights = tensordict.get("priority_weight", None)
+        if weights is not None:
+            weights = weights.reshape(loss.shape)
+            return TensorDict({"loss": (loss * weights).sum() / weights.sum()}, [])
         return TensorDict({"loss": loss.mean()}, [])

@@ -42,6 +42,7 @@ from marl_arm.trainers.normalization import observation_statistics, proprio_stat
 from marl_arm.trainers.object_probe import OBJECT_PROBE_HELP, object_probe_term
 
 GRADIENT_CLIP_NORM = 10.0
+PRIORITY_WEIGHT = "priority_weight"  # a prioritized sample's importance weights, [B]
 REPLAY_DIR = "replay"  # a memmap buffer's files, inside the run directory
 
 
@@ -185,7 +186,7 @@ class QLearning(Algorithm):
         config, options = self.config, self.config.algorithm
         agents = config.env.num_joints if self.face == "joint" else 1
         if config.env.sees_image:
-            observation_bytes = config.env.image_size ** 2 * 3
+            observation_bytes = config.env.image_size ** 2 * config.env.image_channels
             if config.env.obs_type == "pixels_proprio":
                 observation_bytes += 4 * PROPRIO_SIZE
         else:

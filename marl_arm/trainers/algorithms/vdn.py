@@ -26,7 +26,12 @@ class VDN(QLearning):
                                 out_keys=["chosen_action_value"])
 
     def make_loss(self, env: EnvBase) -> QMixerLoss:
-        loss_class = DoubleQMixerLoss if self.config.algorithm.double_dqn else QMixerLoss
+        options = self.config.algorithm
+        if options.prioritized and not options.double_dqn:
+            raise ValueError(f"prioritized replay with {self.name} needs double_dqn (TorchRL's "
+                             f"QMixerLoss, its loss without double-Q, ignores the importance "
+                             f"weights)")
+        loss_class = DoubleQMixerLoss if options.double_dqn else QMixerLoss
         loss = loss_class(self.policy, self.make_mixer(env), delay_value=True,
                           loss_function=self.loss_function,
                           action_space=env.full_action_spec_unbatched[self.keys.action])
