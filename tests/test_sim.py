@@ -85,6 +85,23 @@ def test_objects_rest_on_the_floor_inside_the_tray():
         assert all(name.startswith("blob") for name in scene.object_names())
 
 
+def test_an_object_drawn_twice_is_two_bodies_in_the_tray():
+    """Three cubes are three bodies at three places (the cache once held one body a URDF, and
+    the cube set has one: a single cube placed three times); an episode of one cube after them
+    uses the first body, as an episode of one cube always has."""
+    scene = _scene(object_set="cube", num_objects=3)
+    rng = np.random.default_rng(0)
+    _reset(scene, rng)
+    assert len(set(scene.objects)) == 3
+    positions = scene.object_positions()
+    gaps = [np.linalg.norm(positions[i, :2] - positions[j, :2])
+            for i in range(3) for j in range(i + 1, 3)]
+    assert min(gaps) > 0.03 and np.all(positions[:, 2] < scene.floor_z_m + 0.12)
+    first = scene.objects[0]
+    scene.reset([0])
+    assert scene.objects == [first]
+
+
 def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):
     import marl_arm.sim.scene as scene_module
 

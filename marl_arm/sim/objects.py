@@ -29,27 +29,30 @@ class ObjectCache:
         self.capacity = int(capacity)
         self._colour = rgba
         self.loads = 0
-        self._bodies: OrderedDict[str, int] = OrderedDict()
+        self._bodies: OrderedDict[tuple[str, int], int] = OrderedDict()  # (path, copy) -> body
         self._mass_kg: dict[int, float] = {}
         self._rgba: dict[int, list[tuple[int, tuple]]] = {}
         self._active: set[int] = set()
 
     def load(self, urdf_paths: list[str]) -> list[int]:
-        """Bodies for `urdf_paths`, loading (parked) any not cached, evicting the stalest."""
+        """Bodies for `urdf_paths`, loading (parked) any not cached, evicting the stalest. A
+        path named twice gets two bodies (two of the same object in the tray): a body is
+        cached by its path and its copy, the how-manieth time the request names the path."""
         if len(urdf_paths) > self.capacity:
             raise ValueError(f"{len(urdf_paths)} objects exceed the cache capacity {self.capacity}")
-        for path in urdf_paths:
-            if path in self._bodies:
-                self._bodies.move_to_end(path)
+        keys = [(path, urdf_paths[:i].count(path)) for i, path in enumerate(urdf_paths)]
+        for key in keys:
+            if key in self._bodies:
+                self._bodies.move_to_end(key)
             else:
-                self._load(path)
-        wanted = set(urdf_paths)
+                self._load(key)
+        wanted = set(keys)
         while len(self._bodies) > self.capacity:
-            stale = next(path for path in self._bodies if path not in wanted)
+            stale = next(key for key in self._bodies if key not in wanted)
             body = self._bodies.pop(stale)
             self._mass_kg.pop(body), self._rgba.pop(body)
             self._p.removeBody(body)
-        return [self._bodies[path] for path in urdf_paths]
+        return [self._bodies[key] for key in keys]
 
     def activate(self, bodies: list[int]) -> None:
         """Park the bodies of the last episode, and make `bodies` dynamic and visible again.
@@ -74,12 +77,12 @@ class ObjectCache:
         for body in self._bodies.values():
             self._park(body)
 
-    def _load(self, path: str) -> None:
-        body = self._p.loadURDF(path, basePosition=(0.0, 0.0, PARK_Z_M))
+    def _load(self, key: tuple[str, int]) -> None:
+        body = self._p.loadURDF(key[0], basePosition=(0.0, 0.0, PARK_Z_M))
         self._mass_kg[body] = self._p.getDynamicsInfo(body, -1)[0]
         self._rgba[body] = [(shape[1], self._colour or shape[7])
                             for shape in self._p.getVisualShapeData(body)]
-        self._bodies[path] = body
+        self._bodies[key] = body
         self.loads += 1
         self._park(body)
 
