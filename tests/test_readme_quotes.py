@@ -112,3 +112,31 @@ def test_a_verdicts_quote_is_the_harness_lines_word_for_word(tmp_path):
     with pytest.raises(ValueError, match="quotes the verdicts of results/study/table.md, "
                                          "which has none"):
         sync(readme, str(tmp_path))
+
+
+def test_verdicts_quotes_joined_are_one_table_of_every_verdict_beside_its_study(tmp_path):
+    """Two studies' verdicts joined by " + ": one row a verdict, in the quote's order, with its
+    study, whether that table is current, the verdict and its numbers ("–" without one); a
+    join of anything but verdicts is refused."""
+    _repo(tmp_path, "")
+    (tmp_path / "results" / "other").mkdir()
+    (tmp_path / "results" / "other" / "table.md").write_text(
+        "# Other\n\n**Stale** (as of ...)\n\nVerdicts (computed from the runs, ...):\n\n"
+        "- **Table 3, replay** (replay better than no replay on success): **reversed at 5 vs 5 "
+        "seeds**. P(better) = 0.08 [0.00, 0.30], permutation p = 0.032; IQM of replay minus no "
+        "replay -0.04 [-0.05, -0.01].\n")
+    spec = "results/other/table.md#verdicts + results/study/table.md#verdicts"
+    readme = f"<!-- quote: {spec} -->\n<!-- /quote -->\n"
+    text, changed = sync(readme, str(tmp_path))
+    assert changed == [spec]
+    assert text.split("\n")[1:6] == [
+        "| study | table | finding | claim | verdict | P(better) [95% CI] | permutation p |",
+        "|---|---|---|---|---|---|---|",
+        "| `other` | stale | Table 3, replay | replay better than no replay on success | "
+        "reversed at 5 vs 5 seeds | 0.08 [0.00, 0.30] | 0.032 |",
+        "| `study` | – | claim | dqn better than random on success | holds at 5 vs 5 seeds. "
+        "P(better) = 1.00 | – | – |",
+        "| `study` | – | other claim | – | no verdict, rows ['vdn'] not run | – | – |"]
+    with pytest.raises(ValueError, match="only verdicts quotes"):
+        sync("<!-- quote: results/study/table.md + results/other/table.md#verdicts -->\n"
+             "<!-- /quote -->\n", str(tmp_path))

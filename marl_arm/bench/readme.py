@@ -10,7 +10,10 @@ and it is the first markdown table of that file, all of its rows; a quote that n
 (`<!-- quote: results/headline/table.md; row; success, cube; seeds -->`, separated by "; ")
 keeps those, in that order. A quote of `results/<study>/table.md#verdicts` is the list of
 verdict lines the harness computed under the table (`bench/verdicts.py`), word for word, so
-the README states a finding as the data decided it. `sync` rewrites every block from the
+the README states a finding as the data decided it; a quote of several, joined by " + "
+(`<!-- quote: results/depth/table.md#verdicts + results/replay/table.md#verdicts -->`), is one
+table of all their verdicts (`verdict_summary`), each beside its study and whether that study's
+table is current. `sync` rewrites every block from the
 files; `marl-arm readme --check` says which blocks differ without writing, so a redrawn table
 cannot leave the README quoting its old numbers or verdicts.
 """
@@ -76,17 +79,60 @@ def verdict_lines(markdown: str) -> list[str]:
     return bullets
 
 
-def quoted(spec: str, root: str) -> str:
-    """The block a quote's `spec` ("results/<study>/table.md[; column...]", or
-    "results/<study>/table.md#verdicts") stands for, read from under `root`."""
-    path, *columns = [part.strip() for part in spec.split("; ")]
-    verdicts = path.endswith(VERDICTS)
-    path = path.removesuffix(VERDICTS)
+VERDICT_LINE = re.compile(r"- \*\*(?P<finding>.+?)\*\*(?: \((?P<claim>.+?)\))?: (?P<rest>.+)")
+JUDGED = re.compile(r"\*\*(?P<verdict>.+? at \d+ vs \d+ seeds)\*\*\. P\(better\) = "
+                    r"(?P<p>\S+ \[\S+, \S+\]), permutation p = (?P<p_value>\d+\.\d+)")
+STANDING = re.compile(r"\*\*(Current|Stale)\*\*")  # how a table's header says it
+
+
+def verdict_summary(paths: list[str], root: str) -> str:
+    """The verdicts of the study tables at `paths` (under `root`, in that order) as one table:
+    the study, whether its table is current, each finding, its claim, the verdict, P(better)
+    with its 95% interval and the permutation test's p ("–" where there is no verdict)."""
+    rows = [["study", "table", "finding", "claim", "verdict", "P(better) [95% CI]",
+             "permutation p"]]
+    for path in paths:
+        markdown = _read(path, root)
+        standing = STANDING.search(markdown)
+        lines = verdict_lines(markdown)
+        if not lines:
+            raise ValueError(f"the README quotes the verdicts of {path}, which has none")
+        for line in lines:
+            parsed = VERDICT_LINE.fullmatch(line)
+            if parsed is None:
+                raise ValueError(f"{path}: a verdict line the summary cannot read: {line!r}")
+            judged = JUDGED.match(parsed["rest"])
+            verdict, p, p_value = (
+                (judged["verdict"], judged["p"], judged["p_value"]) if judged
+                else (parsed["rest"].replace("**", "").rstrip("."), "–", "–"))
+            rows.append([f"`{path.split('/')[-2]}`",
+                         standing.group(1).lower() if standing else "–", parsed["finding"],
+                         parsed["claim"] or "–", verdict, p, p_value])
+    return render(rows)
+
+
+def _read(path: str, root: str) -> str:
     full = os.path.join(root, path)
     if not os.path.isfile(full):
         raise ValueError(f"the README quotes {path}, which does not exist")
     with open(full) as stream:
-        markdown = stream.read()
+        return stream.read()
+
+
+def quoted(spec: str, root: str) -> str:
+    """The block a quote's `spec` ("results/<study>/table.md[; column...]",
+    "results/<study>/table.md#verdicts", or several of the latter joined by " + ") stands for,
+    read from under `root`."""
+    if " + " in spec:
+        paths = [part.strip() for part in spec.split(" + ")]
+        if not all(path.endswith(VERDICTS) for path in paths):
+            raise ValueError(f"the README joins {spec!r} with ' + ': only verdicts quotes "
+                             f"(results/<study>/table.md{VERDICTS}) join")
+        return verdict_summary([path.removesuffix(VERDICTS) for path in paths], root)
+    path, *columns = [part.strip() for part in spec.split("; ")]
+    verdicts = path.endswith(VERDICTS)
+    path = path.removesuffix(VERDICTS)
+    markdown = _read(path, root)
     if verdicts:
         if columns:
             raise ValueError(f"the README quotes {path}{VERDICTS} with columns {columns}: "
