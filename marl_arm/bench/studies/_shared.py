@@ -26,6 +26,10 @@ SCHEME_LABELS = {"single": "single", "vector": "vectorized", "joint": "joint-as-
 # action-space study's (bench/reuse.py).
 STATE_QUICK_FRAMES = 30_000
 STATE_PAPER_FRAMES = 300_000
+# Evaluations per run under `quick`: "frames to 80%" is the first of them at 80%, so its
+# resolution is the budget over this (3,000 frames; at 4 it was 7,600, and nearly every run of
+# the sweep converged "at 7,600 or 15,000", which cannot tell two rows apart).
+STATE_QUICK_EVALUATIONS = 10
 
 
 def state_budgets(quick_frames: int, paper_frames: int) -> dict:
@@ -34,7 +38,8 @@ def state_budgets(quick_frames: int, paper_frames: int) -> dict:
     return {
         "smoke": Budget(seeds=1, final_episodes=3, baseline_episodes=3, train=dict(SMOKE)),
         "quick": Budget(seeds=5, final_episodes=100, baseline_episodes=100,
-                        train=dict(TASK, frames=quick_frames, eval_every=quick_frames // 4,
+                        train=dict(TASK, frames=quick_frames,
+                                   eval_every=quick_frames // STATE_QUICK_EVALUATIONS,
                                    eval_episodes=20)),
         "paper": Budget(seeds=10, final_episodes=200, baseline_episodes=200,
                         train=dict(TASK, frames=paper_frames, eval_every=paper_frames // 20,
