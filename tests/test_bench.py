@@ -736,6 +736,34 @@ def test_rerun_stale_keeps_a_stale_run_trained_at_a_commit_this_checkout_does_no
     assert "**Stale**" in (tmp_path / study / "table.md").read_text()
 
 
+def test_an_unfinished_run_of_newer_code_started_ahead_of_this_checkout_is_left_to_it(
+        smoke, tmp_path, capsys):
+    """A run interrupted in a checkout ahead of this one (its checkpoint's hash file names
+    other code and a commit this checkout does not descend from): this checkout does not
+    resume it with its older code (the result would be "mixed"), says so on one line, and
+    `--status` says whose it is; its checkpoint is kept."""
+    from marl_arm.bench.status import run_status
+    from marl_arm.trainers.checkpoint import has_checkpoint
+
+    study = "replay"
+    shutil.copytree(smoke / study, tmp_path / study)
+    job = next(j for j in plan_jobs(study, "smoke", None, str(tmp_path)) if j["kind"] == "train"
+               and has_checkpoint(j["run_dir"]))
+    os.remove(os.path.join(job["run_dir"], "result.json"))
+    with open(os.path.join(job["run_dir"], "code_hash.txt"), "w") as stream:
+        stream.write("0" * 64 + "\n" + "f" * 40 + "\n")
+    capsys.readouterr()
+    _bench(study, tmp_path, rerun_stale=True)
+    assert not os.path.exists(os.path.join(job["run_dir"], "result.json"))
+    assert has_checkpoint(job["run_dir"])
+    assert "marl-arm bench: leaves 1 unfinished run(s) started at a commit" in \
+        capsys.readouterr().err
+    state, detail = run_status(job)
+    assert state == "interrupted" and detail.endswith(
+        "started at commit ffffffffffff with other code, which this checkout does not descend "
+        "from: left to that checkout")
+
+
 def test_a_commit_is_ahead_of_a_checkout_unless_the_checkout_descends_from_it(tmp_path):
     """On a repository of a commit, its child and a branch off the first: from the first, the
     child and the branch are ahead; from the child, the first is not (dirty or not), the branch

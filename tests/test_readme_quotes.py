@@ -97,6 +97,9 @@ def test_the_committed_readme_quotes_every_table_as_committed():
     assert {f"results/{study}/table.md" for study in (
         "action-space", "replay", "headline", "pixel-recipe", "pixels",
         "demo/action-space")} <= quoted_files
+    summary = [spec.split(" + ") for _, _, spec in quotes(readme) if " + " in spec]
+    assert len(summary) == 1 and {f"results/{study}/table.md#verdicts" for study in (
+        "depth", "action-space", "replay", "joints", "pixels")} <= set(summary[0])
 
 
 def test_a_verdicts_quote_is_the_harness_lines_word_for_word(tmp_path):

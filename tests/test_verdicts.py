@@ -90,35 +90,6 @@ def test_an_unknown_score_is_refused():
         Finding("claim", "a", "b", score="reward")
 
 
-VERDICT_STUDIES = ("action-space", "replay", "joints")
-
-
-@pytest.mark.parametrize("study", VERDICT_STUDIES)
-def test_the_readme_quotes_the_verdicts_of_each_table_with_its_freshness(study):
-    """The verdict lines under results/<study>/table.md stand, in order, as the README verdict
-    table's rows marked "(`<study>`, current)" or "(`<study>`, stale)", with the same word and
-    probability of improvement, and the marker is the table header's own ("**Current**" or
-    "**Stale**"): the README must not drift from the table it quotes, nor call it current
-    when its header says it is not."""
-    import os
-    import re
-
-    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    table = open(os.path.join(repo, "results", study, "table.md")).read()
-    readme = open(os.path.join(repo, "README.md")).read()
-    freshness = re.search(r"^\*\*(Current|Stale)\*\*", table, re.MULTILINE)
-    assert freshness, f"results/{study}/table.md says neither **Current** nor **Stale**"
-    marker = f"(`{study}`, {freshness.group(1).lower()})"
-    verdicts = re.findall(r"\*\*(holds|reversed|not separable)[^*]*\*\*\. "
-                          r"P\(better\) = ([\d.]+ \[[\d.]+, [\d.]+\])", table)
-    assert verdicts, f"no verdict in results/{study}/table.md"
-    rows = [line for line in readme.splitlines()
-            if line.startswith("| ") and f"(`{study}`, " in line]
-    assert all(marker in line for line in rows), f"the README's rows of {study} must say {marker}"
-    quoted = [tuple(cell.strip() for cell in line.strip("|").split("|")[-2:]) for line in rows]
-    assert quoted == verdicts
-
-
 def test_the_readme_joints_table_quotes_the_committed_joints_table():
     """The README's condensed joints table (success per m of dqn, vdn and the scripted
     controller) equals results/joints/table.csv, cell for cell."""

@@ -74,9 +74,23 @@ def trained_ahead(commit: str | None, root: str | None = None) -> bool:
 
 
 def needs_running(job: dict, rerun_stale: bool = False) -> bool:
-    """Whether running `job` trains (or evaluates) anything: it is unfinished, or stale and
-    `rerun_stale` asks for it to be trained again (`is_retirable`)."""
-    return not is_finished(job) or (rerun_stale and is_retirable(job))
+    """Whether running `job` trains (or evaluates) anything: it is unfinished (and not another
+    checkout's run of newer code, `started_ahead`), or stale and `rerun_stale` asks for it to be
+    trained again (`is_retirable`)."""
+    if not is_finished(job):
+        return started_ahead(job) is None
+    return rerun_stale and is_retirable(job)
+
+
+def started_ahead(job: dict) -> str | None:
+    """The commit unfinished `job`'s checkpoint was started at, where that is a commit this
+    checkout does not descend from and its code is not this checkout's (resumed here, the run
+    would finish "mixed" with older code); None otherwise."""
+    started = _started_with(job)
+    if (started is None or started[0] == process_code_hash(job_algo(job))
+            or not trained_ahead(started[1])):
+        return None
+    return started[1]
 
 
 def config_differences(job: dict) -> list[str]:
@@ -237,7 +251,7 @@ def _started_with(job: dict) -> tuple[str, str | None] | None:
 def _started_with_other_code(job: dict) -> bool:
     """Whether unfinished `job` would resume from a checkpoint of other training code than
     its algorithm's current code, started at a commit this checkout descends from (one started
-    ahead of it is another checkout's newer run, left to resume there)."""
+    ahead of it is another checkout's newer run, which `needs_running` leaves to that one)."""
     started = _started_with(job)
     return (started is not None and started[0] != process_code_hash(job_algo(job))
             and not trained_ahead(started[1]))

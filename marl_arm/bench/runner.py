@@ -36,6 +36,7 @@ from marl_arm.bench.jobs import (
     process_commit,
     run_job,
     stale_and_ahead,
+    started_ahead,
 )
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
 from marl_arm.bench.report import META_NAME, write_report
@@ -157,8 +158,7 @@ def run_study(study_name: str, options: BenchOptions, command: str) -> dict:
     for algo in {job["train"]["algo"] for job in pending if job["kind"] == "train"} | {None}:
         process_code_hash(algo)  # the code as it is now, not as a later checkout leaves it
     process_commit()
-    if options.rerun_stale:
-        _say_kept(jobs)
+    _say_kept(jobs, options.rerun_stale)
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="run",
                desc=f"{study_name} ({options.profile})", dynamic_ncols=True, position=0)
     started, origin = time.perf_counter(), provenance()  # the code and machine the runs use
@@ -253,15 +253,21 @@ def _refuse_another_profiles_folder(study_dir: str, profile: str) -> None:
                          f"profile's would replace it: pass another --out")
 
 
-def _say_kept(jobs: list[dict]) -> None:
-    """One line on stderr naming the stale runs `--rerun-stale` keeps: those trained at a
-    commit this checkout does not descend from (`jobs.is_retirable`)."""
-    kept = [(job, commit) for job in jobs if (commit := stale_and_ahead(job))]
-    if kept:
-        print(f"marl-arm bench: --rerun-stale keeps {len(kept)} stale run(s) trained at a commit "
-              f"this checkout does not descend from (e.g. {kept[0][1][:12]}, "
-              f"{os.path.basename(kept[0][0]['run_dir'])}): newer work than this checkout's; "
-              f"judge them from that commit or a later one", file=sys.stderr)
+def _say_kept(jobs: list[dict], rerun_stale: bool) -> None:
+    """One line on stderr for each kind of run left to a checkout ahead of this one (of a commit
+    this one does not descend from): unfinished runs of newer code, not resumed here
+    (`jobs.started_ahead`), and, under `--rerun-stale`, stale results it keeps
+    (`jobs.is_retirable`)."""
+    kinds = [("leaves", "unfinished run(s) started", started_ahead)]
+    if rerun_stale:
+        kinds.append(("--rerun-stale keeps", "stale run(s) trained", stale_and_ahead))
+    for verb, what, commit_of in kinds:
+        kept = [(job, commit) for job in jobs if (commit := commit_of(job))]
+        if kept:
+            print(f"marl-arm bench: {verb} {len(kept)} {what} at a commit this checkout does "
+                  f"not descend from (e.g. {kept[0][1][:12]}, "
+                  f"{os.path.basename(kept[0][0]['run_dir'])}): newer work than this "
+                  f"checkout's; judge them from that commit or a later one", file=sys.stderr)
 
 
 def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:

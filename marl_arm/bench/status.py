@@ -15,7 +15,12 @@ import json
 import os
 from collections import Counter, defaultdict
 
-from marl_arm.bench.jobs import finished_result, trained_ahead, trained_with_other_code
+from marl_arm.bench.jobs import (
+    finished_result,
+    started_ahead,
+    trained_ahead,
+    trained_with_other_code,
+)
 from marl_arm.locks import LOCK_NAME, holder_of, is_held
 from marl_arm.trainers.metrics import METRICS_NAME
 
@@ -50,6 +55,10 @@ def run_status(job: dict) -> tuple[str, str]:
     if diverged:
         return "diverged", (f"{rows[-1]['error']}; the same command retries it from its last "
                             f"checkpoint (a seeded divergence comes back)")
+    if trained and (commit := started_ahead(job)):
+        return "interrupted", (f"{_progress(job, trained, rows)}; started at commit "
+                               f"{commit[:12]} with other code, which this checkout does not "
+                               f"descend from: left to that checkout")
     if trained:
         checkpoint = max((row["frames"] for row in rows if row["kind"] == "eval"), default=0)
         return "interrupted", (f"{_progress(job, trained, rows)}; resumes from "
