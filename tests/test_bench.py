@@ -727,10 +727,13 @@ def test_rerun_stale_keeps_a_stale_run_trained_at_a_commit_this_checkout_does_no
     job = next(j for j in plan_jobs(study, "smoke", None, str(tmp_path)) if j["kind"] == "train")
     ahead = {**read_result(job), "code_hash": "0" * 64, "commit": "f" * 40}
     write_json_atomic(os.path.join(job["run_dir"], "result.json"), ahead)
+    with open(os.path.join(job["run_dir"], "code_hash.txt"), "w") as stream:
+        stream.write("0" * 64 + "\n" + "f" * 40 + "\n")  # its (kept) checkpoint's, as trained
     capsys.readouterr()
     _bench(study, tmp_path, rerun_stale=True)
     assert read_result(job) == ahead
-    assert "--rerun-stale keeps 1 stale run(s)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--rerun-stale keeps 1 stale run(s)" in err and "unfinished" not in err
     assert run_status(job) == ("stale", "trained with code 000000000000 at commit ffffffffffff, "
                                "which this checkout does not descend from; --rerun-stale keeps it")
     assert "**Stale**" in (tmp_path / study / "table.md").read_text()
@@ -742,6 +745,7 @@ def test_an_unfinished_run_of_newer_code_started_ahead_of_this_checkout_is_left_
     other code and a commit this checkout does not descend from): this checkout does not
     resume it with its older code (the result would be "mixed"), says so on one line, and
     `--status` says whose it is; its checkpoint is kept."""
+    from marl_arm.bench.jobs import needs_running
     from marl_arm.bench.status import run_status
     from marl_arm.trainers.checkpoint import has_checkpoint
 
@@ -762,6 +766,9 @@ def test_an_unfinished_run_of_newer_code_started_ahead_of_this_checkout_is_left_
     assert state == "interrupted" and detail.endswith(
         "started at commit ffffffffffff with other code, which this checkout does not descend "
         "from: left to that checkout")
+    with open(os.path.join(job["run_dir"], "code_hash.txt"), "w"):
+        pass  # an empty hash file (a kill as it was written): other code, of no commit
+    assert needs_running(job) and run_status(job)[0] == "interrupted"
 
 
 def test_a_commit_is_ahead_of_a_checkout_unless_the_checkout_descends_from_it(tmp_path):

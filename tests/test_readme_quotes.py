@@ -99,7 +99,7 @@ def test_the_committed_readme_quotes_every_table_as_committed():
         "demo/action-space")} <= quoted_files
     summary = [spec.split(" + ") for _, _, spec in quotes(readme) if " + " in spec]
     assert len(summary) == 1 and {f"results/{study}/table.md#verdicts" for study in (
-        "depth", "action-space", "replay", "joints", "pixels")} <= set(summary[0])
+        "depth", "action-space", "replay", "joints", "pixel-recipe", "pixels")} <= set(summary[0])
 
 
 def test_a_verdicts_quote_is_the_harness_lines_word_for_word(tmp_path):
@@ -127,16 +127,17 @@ def test_verdicts_quotes_joined_are_one_table_of_every_verdict_beside_its_study(
         "# Other\n\n**Stale** (as of ...)\n\nVerdicts (computed from the runs, ...):\n\n"
         "- **Table 3, replay** (replay better than no replay on success): **reversed at 5 vs 5 "
         "seeds**. P(better) = 0.08 [0.00, 0.30], permutation p = 0.032; IQM of replay minus no "
-        "replay -0.04 [-0.05, -0.01].\n")
+        "replay -0.04 [-0.05, -0.01].\n- none: no compared row was run\n")
     spec = "results/other/table.md#verdicts + results/study/table.md#verdicts"
     readme = f"<!-- quote: {spec} -->\n<!-- /quote -->\n"
     text, changed = sync(readme, str(tmp_path))
     assert changed == [spec]
-    assert text.split("\n")[1:6] == [
+    assert text.split("\n")[1:7] == [
         "| study | table | finding | claim | verdict | P(better) [95% CI] | permutation p |",
         "|---|---|---|---|---|---|---|",
         "| `other` | stale | Table 3, replay | replay better than no replay on success | "
         "reversed at 5 vs 5 seeds | 0.08 [0.00, 0.30] | 0.032 |",
+        "| `other` | stale | – | – | none: no compared row was run | – | – |",
         "| `study` | – | claim | dqn better than random on success | holds at 5 vs 5 seeds. "
         "P(better) = 1.00 | – | – |",
         "| `study` | – | other claim | – | no verdict, rows ['vdn'] not run | – | – |"]

@@ -86,6 +86,8 @@ def started_ahead(job: dict) -> str | None:
     """The commit unfinished `job`'s checkpoint was started at, where that is a commit this
     checkout does not descend from and its code is not this checkout's (resumed here, the run
     would finish "mixed" with older code); None otherwise."""
+    if is_finished(job):  # a finished run keeps its checkpoint and hash file
+        return None
     started = _started_with(job)
     if (started is None or started[0] == process_code_hash(job_algo(job))
             or not trained_ahead(started[1])):
@@ -212,7 +214,9 @@ def run_job(job: dict, wait: bool = True) -> dict:
             from marl_arm.bench.reuse import derive_result
 
             result = derive_result(job, process_code_hash(job["train"]["algo"]))
-        if result is None:
+        if result is not None:  # made here, from a run another checkout may have trained
+            result["commit"] = process_commit()
+        else:
             trained_with = _trained_with(job)
             result = {**(_train(job) if job["kind"] == "train" else _baseline(job)),
                       "code_hash": trained_with, "commit": process_commit()}
@@ -244,7 +248,7 @@ def _started_with(job: dict) -> tuple[str, str | None] | None:
     if not (os.path.exists(path) and has_checkpoint(job["run_dir"])):
         return None
     with open(path) as stream:
-        lines = stream.read().split()
+        lines = stream.read().split() or [""]  # an empty file: other code than any
     return lines[0], (lines[1] if len(lines) > 1 else None)
 
 
@@ -291,22 +295,22 @@ def process_commit() -> str | None:
 
 @functools.lru_cache(maxsize=None)
 def _descends_from(commit: str, root: str | None = None) -> bool:
-    """Whether the checkout at `root` (default: this one) is at `commit` or at a later commit
-    of its line; False for a commit its history lacks. True where there is no git to ask:
-    nothing can be judged newer there."""
+    """Whether the code this process runs is at `commit` or at a later commit of its line:
+    this checkout's commit as the process first read it (`process_commit`; with `root`, the
+    checkout there as it is now), not wherever a checkout moved since. False for a commit the
+    history lacks; True where there is no git to ask (nothing can be judged newer there)."""
     import subprocess
 
-    from marl_arm.provenance import REPO_ROOT
+    from marl_arm.provenance import REPO_ROOT, git_commit
 
-    def git(*args: str) -> int:
-        return subprocess.run(["git", *args], cwd=root or REPO_ROOT,
-                              capture_output=True).returncode
-
+    here = git_commit(root) if root else process_commit()
+    if here is None:  # not a git checkout, or no git installed
+        return True
     try:
-        answer = git("merge-base", "--is-ancestor", commit, "HEAD")
-        if answer not in (0, 1) and git("rev-parse", "--is-inside-work-tree") != 0:
-            return True  # not a git checkout
-    except OSError:  # no git installed
+        answer = subprocess.run(["git", "merge-base", "--is-ancestor", commit,
+                                 here.removesuffix("-dirty")], cwd=root or REPO_ROOT,
+                                capture_output=True).returncode
+    except OSError:
         return True
     return answer == 0
 

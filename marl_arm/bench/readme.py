@@ -99,8 +99,11 @@ def verdict_summary(paths: list[str], root: str) -> str:
             raise ValueError(f"the README quotes the verdicts of {path}, which has none")
         for line in lines:
             parsed = VERDICT_LINE.fullmatch(line)
-            if parsed is None:
-                raise ValueError(f"{path}: a verdict line the summary cannot read: {line!r}")
+            if parsed is None:  # "- none: no compared row was run" (`verdicts.verdict_note`)
+                rows.append([f"`{path.split('/')[-2]}`",
+                             standing.group(1).lower() if standing else "–", "–", "–",
+                             line.removeprefix("- "), "–", "–"])
+                continue
             judged = JUDGED.match(parsed["rest"])
             verdict, p, p_value = (
                 (judged["verdict"], judged["p"], judged["p_value"]) if judged

@@ -273,8 +273,9 @@ def _say_kept(jobs: list[dict], rerun_stale: bool) -> None:
 def _refuse_changed_configs(jobs: list[dict], rerun_stale: bool = False) -> None:
     """A `ValueError` when a job's directory was trained with another config than the study
     now declares: its result (or checkpoint) would be reused under the wrong row. Under
-    `rerun_stale` a finished stale run is not refused: it is retired and retrained as the row
-    now has it (a row whose configuration came from a sweep that has since been rerun)."""
+    `rerun_stale` a finished stale run this checkout may retire (`jobs.is_retirable`) is not
+    refused: it is retrained as the row now has it (a row whose configuration came from a sweep
+    that has since been rerun). A stale run of a checkout ahead of this one is refused too."""
     for job in jobs:
         if rerun_stale and is_retirable(job):
             continue
