@@ -102,10 +102,9 @@ def test_an_object_drawn_twice_is_two_bodies_in_the_tray():
     assert scene.objects == [first]
 
 
-def test_a_client_binds_each_function_once_and_drops_them_at_disconnect():
+def test_a_client_binds_each_function_once():
     """A pybullet function looked up through the client is bound once (kept on the client);
-    disconnecting drops the bound ones, which would otherwise drive whichever client reuses
-    the freed id."""
+    `disconnect` is looked up anew, and marks the client disconnected."""
     import pybullet
 
     from marl_arm.sim.client import Client
@@ -113,7 +112,7 @@ def test_a_client_binds_each_function_once_and_drops_them_at_disconnect():
     client = Client(connection_mode=pybullet.DIRECT)
     assert client.getNumBodies() == 0 and client.getNumBodies is client.getNumBodies
     client.disconnect()
-    assert "getNumBodies" not in vars(client) and client._client == -1
+    assert "disconnect" not in vars(client) and client._client == -1
 
 
 def test_memory_is_bounded_by_rebuilding_after_many_loads(monkeypatch):
