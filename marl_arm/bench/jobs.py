@@ -52,9 +52,7 @@ def is_retirable(job: dict) -> bool:
     """Whether `rerun_stale` retrains finished `job`: it is stale, and was trained at a commit
     this checkout descends from (or at none recorded: before commits were, or by a checkout
     without git). A stale result of any other commit is newer work than this checkout's, kept."""
-    result = finished_result(job)
-    return (result is not None and trained_with_other_code(job, result)
-            and not trained_ahead(result.get("commit")))
+    return is_stale(job) and stale_and_ahead(job) is None
 
 
 def stale_and_ahead(job: dict) -> str | None:
@@ -258,7 +256,7 @@ def _started_with_other_code(job: dict) -> bool:
     ahead of it is another checkout's newer run, which `needs_running` leaves to that one)."""
     started = _started_with(job)
     return (started is not None and started[0] != process_code_hash(job_algo(job))
-            and not trained_ahead(started[1]))
+            and started_ahead(job) is None)
 
 
 def _clear(job: dict) -> None:
