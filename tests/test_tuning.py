@@ -124,6 +124,19 @@ def test_the_sweeps_note_names_the_episodes_its_runs_were_evaluated_on(first_see
     assert says in evaluations_note(group_rows(rows))
 
 
+def test_the_sweeps_table_calls_its_episodes_validation_episodes_and_the_others_held_out():
+    """The sweep's runs are evaluated on the validation episodes: its table's success note
+    (and the axis labels its plots take from the table) say so, a tuned study's say held-out."""
+    from marl_arm.bench.studies import get_study
+    from marl_arm.bench.tables import build_table
+
+    rows = _point("dqn", 1e-3, 1, [0.9, 0.9, 0.9], 2.0)
+    for study, episodes in (("sweep", "validation"), ("action-space", "held-out")):
+        table = build_table(get_study(study), rows)
+        assert table.episodes == episodes
+        assert f"final evaluation on the {episodes} episodes" in table.notes[0]
+
+
 @pytest.mark.parametrize("evidence,says", [
     ({"points": 4}, "dqn: picked among 4 of its 6 grid points"),
     ({"seeds": 1}, "dqn: picked on 1 seeds a point, not 3"),

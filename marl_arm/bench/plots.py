@@ -81,7 +81,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
     plt = _pyplot()
     if sum(g.kind == "learned" and _aligned_curves(g) is not None
            for g in groups) > MAX_CURVES:
-        return _learning_curves_by_algo(plt, groups, title, path, targets)
+        return _learning_curves_by_algo(plt, groups, title, path, targets, table.episodes)
     figure, (by_frames, by_time) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     colours = plt.get_cmap("tab10")
     for k, group in enumerate(g for g in groups if g.kind == "learned"):
@@ -97,7 +97,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
             axis.fill_between(x, low, high, color=colours(k % 10), alpha=0.18, linewidth=0)
     by_frames.set_xlabel("environment frames")
     by_time.set_xlabel("wall clock (minutes, mean over seeds)")
-    by_frames.set_ylabel("held-out success rate")
+    by_frames.set_ylabel(f"{table.episodes} success rate")
     for axis in (by_frames, by_time):
         _draw_targets(axis, targets)
         axis.set_ylim(-0.02, 1.02)
@@ -107,7 +107,7 @@ def learning_curves(groups: list[RowGroup], table: Table, title: str, path: str,
 
 
 def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
-                             targets: tuple) -> str:
+                             targets: tuple, episodes: str) -> str:
     """Success rate against frames, one panel per learner (four to a row), one line per learned
     row of that learner with its 95% bootstrap band."""
     by_algo: dict = {}
@@ -137,7 +137,7 @@ def _learning_curves_by_algo(plt, groups: list[RowGroup], title: str, path: str,
         axis.grid(alpha=0.3)
         axis.legend(fontsize=6, loc="lower right")
     for axis in axes[:, 0]:
-        axis.set_ylabel("held-out success rate")
+        axis.set_ylabel(f"{episodes} success rate")
     for axis in list(axes.flat)[len(by_algo):]:
         axis.axis("off")
     return _save(figure, path, f"{title}: mean over seeds, 95% bootstrap band", title_size=11)
@@ -162,7 +162,7 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
     axis.set_yticks(positions, labels, fontsize=8)
     axis.set_ylim(-0.6, len(labels) - 0.4)  # no margin that grows with the number of bars
     axis.set_xlim(0, 1.08)  # room for the label right of a bar whose interval ends at 1
-    axis.set_xlabel("held-out success rate (learned: IQM over seeds; grey: baselines)")
+    axis.set_xlabel(f"{table.episodes} success rate (learned: IQM over seeds; grey: baselines)")
     _draw_targets(axis, targets, vertical=True)
     # under the x label (inside, it would cover a bar's value), a fixed 0.35 inch strip
     figure.legend(*axis.get_legend_handles_labels(), fontsize=7, loc="lower center",
@@ -258,8 +258,8 @@ def _draw_scripted(axis, groups: list[RowGroup], x_column: str) -> None:
 
 def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool = False):
     """A `draw(groups, table, title, path)` of two panels against the numeric column
-    `x_column`, one line per value of `series_column` (and learner): (a) final held-out
-    success, IQM over seeds with its 95% band, and the scripted baseline; (b) frames to
+    `x_column`, one line per value of `series_column` (and learner): (a) final success,
+    IQM over seeds with its 95% band, and the scripted baseline; (b) frames to
     `CONVERGED_SUCCESS`, median over the seeds that reached it, each point marked with how
     many did, and a cross above the training budget where none did."""
     def draw(groups: list[RowGroup], table: Table, title: str, path: str) -> str:
@@ -276,7 +276,7 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
         _draw_scripted(by_success, groups, x_column)
         _draw_targets(by_success, CONVERGED_LINE)
         by_success.set_ylim(-0.02, 1.02)
-        by_success.set_ylabel("final held-out success rate")
+        by_success.set_ylabel(f"final {table.episodes} success rate")
         by_success.set_title("(a) success: IQM over seeds, 95% band", fontsize=9)
         by_success.legend(fontsize=7, loc="best")
         budget = _draw_budget(by_frames, found, label=True)
@@ -300,7 +300,7 @@ def lines_against(x_column: str, series_column: str, x_label: str, log_x: bool =
 def panels_against(x_column: str, series_column: str, facet_column: str, x_label: str,
                    log_x: bool = False, marked=None):
     """A `draw(groups, table, title, path)` of one panel pair per value of `facet_column` (the
-    sweep: one per algorithm, in table order), four to a row: above, final held-out success
+    sweep: one per algorithm, in table order), four to a row: above, final success
     against the numeric `x_column`, one line per value of `series_column` with its 95% band,
     the scripted baseline and the 80% line; below, frames to `CONVERGED_SUCCESS` as in
     `lines_against` (b). `marked(groups)`, if given, maps a facet value to the (x, series
@@ -345,7 +345,7 @@ def panels_against(x_column: str, series_column: str, facet_column: str, x_label
             below.set_ylim(0, budget * (1.1 + 0.1 * len(found)))  # room for the crosses
             below.set_xlabel(x_label, fontsize=8)
             if k % columns == 0:
-                above.set_ylabel("final held-out success")
+                above.set_ylabel(f"final {table.episodes} success")
                 below.set_ylabel(f"frames to {CONVERGED_SUCCESS:.0%}")
             xs = sorted({x for line in found.values() for x in line.x})
             for axis in (above, below):
@@ -410,7 +410,7 @@ def improvement_chart(groups: list[RowGroup], table: Table, title: str, path: st
     figure, (intervals, matrix) = plt.subplots(
         1, 2, figsize=(5 + 1.4 * size, 1.8 + 0.55 * size),
         gridspec_kw={"width_ratios": [1, 1.6]})
-    _draw_intervals(intervals, learned, _scripted(groups), plt.get_cmap("tab10"))
+    _draw_intervals(intervals, learned, _scripted(groups), plt.get_cmap("tab10"), table.episodes)
     # auto aspect: cells wider than tall, room for "0.64 [0.20, 0.96]" on two lines
     image = matrix.imshow(points, cmap="RdBu", vmin=0, vmax=1, aspect="auto")
     for i in range(size):
@@ -433,7 +433,8 @@ def improvement_chart(groups: list[RowGroup], table: Table, title: str, path: st
     return _save(figure, path, title)
 
 
-def _draw_intervals(axis, learned: list[RowGroup], scripted: list[RowGroup], colours) -> None:
+def _draw_intervals(axis, learned: list[RowGroup], scripted: list[RowGroup], colours,
+                    episodes: str) -> None:
     """rliable-style interval plot on `axis`: one bar per learned row spanning its 95%
     interval, a tick at its IQM, top to bottom in table order; the first scripted baseline
     row's rate dashed."""
@@ -449,5 +450,5 @@ def _draw_intervals(axis, learned: list[RowGroup], scripted: list[RowGroup], col
         axis.legend(fontsize=7, loc="lower left")
     axis.set_yticks(positions, [g.label for g in learned], fontsize=8)
     axis.set_xlim(0, 1.1)  # room for the value right of an interval that ends at 1
-    axis.set_xlabel("final held-out success (IQM over seeds, 95% interval)")
+    axis.set_xlabel(f"final {episodes} success (IQM over seeds, 95% interval)")
     axis.grid(axis="x", alpha=0.3)

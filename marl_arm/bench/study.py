@@ -102,6 +102,11 @@ class Study:
     evaluations: tuple = ()
     eval_seed: int = HELD_OUT_SEED
 
+    @property
+    def episodes(self) -> str:
+        """What its tables and plots call the episodes its runs are evaluated on."""
+        return "held-out" if self.eval_seed == HELD_OUT_SEED else "validation"
+
     def budget(self, profile: str) -> Budget:
         check_profile(profile)
         if profile not in self.budgets:

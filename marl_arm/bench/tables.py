@@ -29,6 +29,7 @@ class Table:
     rows: list
     success: list          # (label, value, low, high, is_baseline) per row, for the chart
     notes: list
+    episodes: str = "held-out"  # what the runs were evaluated on (`Study.episodes`)
 
 
 @dataclass(frozen=True)
@@ -171,11 +172,16 @@ TRAIN_MIN = ("training (min)", learned("wall_s", 60, 1, np.mean))
 FRAMES_TO = (f"frames to {CONVERGED_SUCCESS:.0%} (seeds)", converge("frames"))
 FRAMES_PER_S = ("training frames/s", _frames_per_second)
 SEEDS = ("seeds", _seeds)
-COMMON_NOTE = (f"Success: learned rows give the interquartile mean over seeds of each run's "
-               f"final held-out evaluation with a stratified-bootstrap 95% interval (rliable); "
-               f"baseline rows the rate over episodes with a Wilson 95% interval (scipy). "
-               f"Converging: the first evaluation during training with success >= "
-               f"{CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
+
+
+def common_note(episodes: str) -> str:
+    """How every table's success and converging columns are computed, its runs evaluated on
+    `episodes` ("held-out" or "validation")."""
+    return (f"Success: learned rows give the interquartile mean over seeds of each run's "
+            f"final evaluation on the {episodes} episodes with a stratified-bootstrap 95% "
+            f"interval (rliable); baseline rows the rate over episodes with a Wilson 95% "
+            f"interval (scipy). Converging: the first evaluation during training with success "
+            f">= {CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
 
 
 def build_table(study, rows: list[dict]) -> Table:
@@ -184,8 +190,8 @@ def build_table(study, rows: list[dict]) -> Table:
     body = [[cell(group) for _, cell in study.columns] for group in groups]
     success = [(_chart_label(group), *group.success(), group.kind == "baseline")
                for group in groups]
-    notes = [COMMON_NOTE] + [note(groups) for note in study.notes]
-    return Table([name for name, _ in study.columns], body, success, notes)
+    notes = [common_note(study.episodes)] + [note(groups) for note in study.notes]
+    return Table([name for name, _ in study.columns], body, success, notes, study.episodes)
 
 
 def _chart_label(group: RowGroup) -> str:
