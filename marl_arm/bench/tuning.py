@@ -161,7 +161,7 @@ def read_picks(out: str, study: str, algos: list[str], strict: bool = False) -> 
     if problems:
         why = "; ".join(f"{algo}: {problem}" for algo, problem in sorted(problems.items()))
         advice = (f"run `marl-arm bench sweep --profile {profile} --rerun-stale` to the end "
-                  f"(or redraw an older table with `marl-arm plot sweep --profile {profile}`)")
+                  f"(or redraw an older table with `marl-arm plot sweep`)")
         if strict:
             raise ValueError(f"study {study!r} trains with the sweep's picks, and {path} has "
                              f"unsound ones ({why}): {advice}")

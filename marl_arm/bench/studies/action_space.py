@@ -3,8 +3,9 @@
 dqn on the single space `Discrete(n**m)`, ppo on the vectorized `MultiDiscrete([n]*m)`, and the
 joint-as-agent learners (iql, vdn, qmix, ippo, mappo), every row the same frame budget.
 
-The `demo` profile is the README's first command: dqn, ppo and iql at the learning rate the
-sweep found best, for a budget at which each learns the cube (one seed; `make demo`).
+The `demo` profile is the README's first command: dqn, ppo and iql at one learning rate (1e-3,
+untuned: the demo trains without the sweep's picks), for a budget at which each learns the cube
+(one seed; `make demo`).
 
 Beside the default plots, `improvement.png` sets each row's success interval beside the
 probability that one row's runs beat another's, for every pair of rows.
