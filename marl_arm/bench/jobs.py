@@ -256,7 +256,7 @@ def _started_with_other_code(job: dict) -> bool:
     ahead of it is another checkout's newer run, which `needs_running` leaves to that one)."""
     started = _started_with(job)
     return (started is not None and started[0] != process_code_hash(job_algo(job))
-            and started_ahead(job) is None)
+            and not trained_ahead(started[1]))
 
 
 def _clear(job: dict) -> None:
