@@ -41,6 +41,15 @@ def test_the_best_point_is_picked_and_a_tie_goes_to_the_first_in_the_grid():
     assert set(picks) == {"dqn", "vdn"}  # an algorithm without points gets no pick
 
 
+def test_a_point_exactly_the_tolerance_below_the_best_is_tied_whatever_the_rounding():
+    # IQMs 0.48666... and 0.50666...: 0.02 apart, a hair more than 0.02 in floating point
+    rows = (_point("dqn", 3e-4, 1, [0.37, 0.86, 0.23], 2.0)
+            + _point("dqn", 1e-3, 1, [0.39, 0.88, 0.25], 2.0))
+    assert PICK_TOLERANCE == 0.02
+    assert pick_configurations(group_rows(rows), GRID)["dqn"]["fields"] == {"lr": 3e-4,
+                                                                            "n_steps": 1}
+
+
 def test_every_algorithm_gets_the_same_search_budget():
     labels = [spec.label for spec in SWEEP.rows("quick")]
     assert len(labels) == len(set(labels)) == 6 * len(GRID)

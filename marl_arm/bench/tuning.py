@@ -26,6 +26,10 @@ TUNED_PROFILES = ("quick", "paper")  # smoke and demo runs keep the defaults: no
 # seeds a tuned study reports.
 TUNED_FIRST_SEED = 100
 PICK_TOLERANCE = 0.02  # success IQMs this close to the best count as a tie
+# IQMs are means of episode fractions (multiples of 1/300 at 3 seeds of 100 episodes), so two
+# exactly PICK_TOLERANCE apart can differ by a hair more in floating point: this much slack
+# makes "within" include the edge whatever the rounding.
+_ROUNDING_SLACK = 1e-9
 PICK_RULE = (f"each algorithm's grid point with the highest final success IQM; points within "
              f"{PICK_TOLERANCE} of it count as tied, and the tie goes to the one first in the "
              f"grid's order (the default learning rate and the cheaper knob value first)")
@@ -49,7 +53,8 @@ def pick_configurations(groups: list[RowGroup], grid: dict) -> dict:
         scores = [iqm(g.values("success_rate")) for g in points]  # no interval: a point each
         minutes = [float(np.mean(g.values("wall_s"))) / 60 for g in points]
         # the first tied point: wall clock would be a noisier tie-break on a shared machine
-        chosen = next(k for k, score in enumerate(scores) if score >= max(scores) - PICK_TOLERANCE)
+        chosen = next(k for k, score in enumerate(scores)
+                      if max(scores) - score <= PICK_TOLERANCE + _ROUNDING_SLACK)
         columns = points[chosen].columns
         picks[algo] = {"fields": {f: _value(columns[f]) for f in fields if f in columns},
                        "label": points[chosen].label, "success_iqm": round(scores[chosen], 4),
