@@ -340,6 +340,19 @@ def test_a_committed_table_is_recomputed_from_its_runs(study):
     assert table_csv(build_table(get_study(study), read_runs(study_dir))) == committed
 
 
+def test_steps_per_success_says_how_many_seeds_it_is_over_when_some_never_succeeded():
+    from marl_arm.bench.tables import group_rows, learned
+
+    def final(seed, steps):
+        return {"kind": "final", "label": "dqn", "columns": {}, "seed": seed,
+                "success_rate": 0.5, "mean_success_steps": steps}
+    cell = learned("mean_success_steps")
+    some = group_rows([final(0, 10.0), final(1, None), final(2, 20.0)])[0]
+    every = group_rows([final(0, 10.0), final(1, 20.0)])[0]
+    none = group_rows([final(0, None), final(1, None)])[0]
+    assert (cell(some), cell(every), cell(none)) == ("15.0 (2/3)", "15.0", "–")
+
+
 @pytest.mark.parametrize("steps", [float("nan"), None])
 def test_eval_prints_a_dash_when_nothing_succeeded(steps):
     from marl_arm.cli import _format_eval

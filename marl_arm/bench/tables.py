@@ -113,14 +113,19 @@ def converge(field: str, scale: float = 1.0, digits: int = 0):
 
 
 def learned(name: str, scale: float = 1.0, digits: int = 1, how=iqm):
-    """`how` (IQM by default) over seeds of the final rows' `name`, divided by `scale`; only
-    steps and time per task are shown for baselines."""
+    """`how` (IQM by default) over seeds of the final rows' `name`, divided by `scale`, with
+    "(k/n)" when only k of a row's n seeds have a value (steps per success of a seed that
+    never succeeded); only steps and time per task are shown for baselines."""
     def cell(group: RowGroup) -> str:
         if group.kind == "baseline" and name not in ("mean_success_steps",
                                                      "seconds_per_task"):
             return "–"
         values = group.values(name) / scale
-        return _num(how(values) if np.isfinite(values).any() else math.nan, digits)
+        finite = np.isfinite(values)
+        text = _num(how(values) if finite.any() else math.nan, digits)
+        if group.kind == "learned" and finite.any() and not finite.all():
+            text += f" ({int(finite.sum())}/{values.size})"
+        return text
     return cell
 
 
