@@ -353,6 +353,17 @@ def test_steps_per_success_says_how_many_seeds_it_is_over_when_some_never_succee
     assert (cell(some), cell(every), cell(none)) == ("15.0 (2/3)", "15.0", "–")
 
 
+def test_the_converging_note_says_how_many_episodes_a_training_evaluation_had():
+    from marl_arm.bench.tables import common_note, group_rows
+
+    def row(kind, frames, episodes):
+        return {"kind": kind, "label": "dqn", "columns": {}, "seed": 0, "frames": frames,
+                "success_rate": 0.9, "episodes": episodes}
+    groups = group_rows([row("eval", 1000, 20), row("eval", 2000, 20), row("final", 2000, 100)])
+    assert "first evaluation during training (of 20 episodes," in common_note("held-out", groups)
+    assert "training with success" in common_note("held-out", group_rows([row("final", 1, 9)]))
+
+
 @pytest.mark.parametrize("steps", [float("nan"), None])
 def test_eval_prints_a_dash_when_nothing_succeeded(steps):
     from marl_arm.cli import _format_eval

@@ -179,14 +179,19 @@ FRAMES_PER_S = ("training frames/s", _frames_per_second)
 SEEDS = ("seeds", _seeds)
 
 
-def common_note(episodes: str) -> str:
+def common_note(episodes: str, groups: list[RowGroup]) -> str:
     """How every table's success and converging columns are computed, its runs evaluated on
-    `episodes` ("held-out" or "validation")."""
+    `episodes` ("held-out" or "validation"), its training-time evaluations of as many episodes
+    as the learned rows of `groups` recorded."""
+    sizes = sorted({row["episodes"] for group in groups if group.kind == "learned"
+                    for curve in group.curves.values() for row in curve if "episodes" in row})
+    of = (f" (of {' or '.join(str(n) for n in sizes)} episodes, so a first crossing is a "
+          f"noisy one)" if sizes else "")
     return (f"Success: learned rows give the interquartile mean over seeds of each run's "
             f"final evaluation on the {episodes} episodes with a stratified-bootstrap 95% "
             f"interval (rliable); baseline rows the rate over episodes with a Wilson 95% "
-            f"interval (scipy). Converging: the first evaluation during training with success "
-            f">= {CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
+            f"interval (scipy). Converging: the first evaluation during training{of} with "
+            f"success >= {CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
 
 
 def build_table(study, rows: list[dict]) -> Table:
@@ -195,7 +200,7 @@ def build_table(study, rows: list[dict]) -> Table:
     body = [[cell(group) for _, cell in study.columns] for group in groups]
     success = [(_chart_label(group), *group.success(), group.kind == "baseline")
                for group in groups]
-    notes = [common_note(study.episodes)] + [note(groups) for note in study.notes]
+    notes = [common_note(study.episodes, groups)] + [note(groups) for note in study.notes]
     return Table([name for name, _ in study.columns], body, success, notes, study.episodes)
 
 
