@@ -162,7 +162,8 @@ def table_chart(groups: list[RowGroup], table: Table, title: str, path: str,
     axis.set_yticks(positions, labels, fontsize=8)
     axis.set_ylim(-0.6, len(labels) - 0.4)  # no margin that grows with the number of bars
     axis.set_xlim(0, 1.08)  # room for the label right of a bar whose interval ends at 1
-    axis.set_xlabel(f"{table.episodes} success rate (learned: IQM over seeds; grey: baselines)")
+    axis.set_xlabel(f"{table.episodes} success rate\n(learned: IQM over seeds, bootstrap 95% CI; "
+                    f"grey: baselines, rate over episodes, Wilson 95% CI)", fontsize=9)
     _draw_targets(axis, targets, vertical=True)
     # under the x label (inside, it would cover a bar's value), a fixed 0.35 inch strip
     figure.legend(*axis.get_legend_handles_labels(), fontsize=7, loc="lower center",
