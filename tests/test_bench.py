@@ -364,6 +364,22 @@ def test_the_converging_note_says_how_many_episodes_a_training_evaluation_had():
     assert "training with success" in common_note("held-out", group_rows([row("final", 1, 9)]))
 
 
+@pytest.mark.parametrize("seeds, says", [(3, "at 3 seeds the plain mean"),
+                                         (5, "at 5 seeds the mean of the middle 3"),
+                                         (8, "at 8 seeds the mean of the middle 4")])
+def test_the_success_note_says_what_the_iqm_averages_at_the_rows_number_of_seeds(seeds, says):
+    from marl_arm.bench.stats import iqm
+    from marl_arm.bench.tables import common_note, group_rows
+
+    finals = [{"kind": "final", "label": "dqn", "columns": {}, "seed": seed,
+               "success_rate": float(seed)} for seed in range(seeds)]
+    assert f"held-out episodes ({says})" in common_note("held-out", group_rows(finals))
+    kept = int(says.split()[-1]) if "middle" in says else seeds  # and it is what iqm averages
+    cut = (seeds - kept) // 2
+    assert iqm(np.arange(seeds, dtype=float)) == pytest.approx(
+        np.mean(np.arange(seeds)[cut:seeds - cut]))
+
+
 @pytest.mark.parametrize("steps", [float("nan"), None])
 def test_eval_prints_a_dash_when_nothing_succeeded(steps):
     from marl_arm.cli import _format_eval

@@ -181,17 +181,29 @@ SEEDS = ("seeds", _seeds)
 
 def common_note(episodes: str, groups: list[RowGroup]) -> str:
     """How every table's success and converging columns are computed, its runs evaluated on
-    `episodes` ("held-out" or "validation"), its training-time evaluations of as many episodes
-    as the learned rows of `groups` recorded."""
-    sizes = sorted({row["episodes"] for group in groups if group.kind == "learned"
+    `episodes` ("held-out" or "validation"): what the interquartile mean is at the learned rows'
+    numbers of seeds, and how many episodes their training-time evaluations had."""
+    learned_groups = [group for group in groups if group.kind == "learned"]
+    seeds = sorted({len(group.finals) for group in learned_groups})
+    kept = "; ".join(_iqm_keeps(n) for n in seeds)
+    sizes = sorted({row["episodes"] for group in learned_groups
                     for curve in group.curves.values() for row in curve if "episodes" in row})
     of = (f" (of {' or '.join(str(n) for n in sizes)} episodes, so a first crossing is a "
           f"noisy one)" if sizes else "")
     return (f"Success: learned rows give the interquartile mean over seeds of each run's "
-            f"final evaluation on the {episodes} episodes with a stratified-bootstrap 95% "
-            f"interval (rliable); baseline rows the rate over episodes with a Wilson 95% "
-            f"interval (scipy). Converging: the first evaluation during training{of} with "
-            f"success >= {CONVERGED_SUCCESS:.0%} (median over the seeds that reached it).")
+            f"final evaluation on the {episodes} episodes{f' ({kept})' if kept else ''} with a "
+            f"stratified-bootstrap 95% interval (rliable); baseline rows the rate over episodes "
+            f"with a Wilson 95% interval (scipy). Converging: the first evaluation during "
+            f"training{of} with success >= {CONVERGED_SUCCESS:.0%} (median over the seeds that "
+            f"reached it).")
+
+
+def _iqm_keeps(seeds: int) -> str:
+    """What rliable's IQM of `seeds` values averages: it cuts int(seeds / 4) from each end."""
+    cut = seeds // 4
+    if cut == 0:
+        return f"at {seeds} seeds the plain mean"
+    return f"at {seeds} seeds the mean of the middle {seeds - 2 * cut}"
 
 
 def build_table(study, rows: list[dict]) -> Table:
