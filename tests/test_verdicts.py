@@ -52,7 +52,10 @@ def test_the_line_gives_the_iqm_difference_and_a_missing_row_gives_no_verdict():
     assert "no verdict" in judge(Finding("claim", "a", "c"), [_group("a", CLEARLY_BETTER)])
     note = verdict_note(Finding("kept", "a", "c"), Finding("dropped", "x", "y"))(
         [_group("a", CLEARLY_BETTER)])
-    assert "kept" in note and "dropped" not in note
+    assert "kept" in note and "dropped" not in note and "correction" not in note
+    both = verdict_note(Finding("one", "a", "b"), Finding("two", "b", "a"))(
+        [_group("a", CLEARLY_BETTER), _group("b", CLEARLY_WORSE)])
+    assert "each of the 2 findings tested on its own at p < 0.05, with no correction" in both
 
 
 def test_too_few_seeds_or_a_seed_without_the_score_give_no_verdict():

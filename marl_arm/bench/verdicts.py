@@ -149,6 +149,8 @@ def verdict_note(*findings: Finding):
         labels = {g.label for g in groups if g.kind == "learned"}
         lines = [judge(finding, groups) for finding in findings
                  if {finding.x, finding.y} & labels]
-        return ("\nVerdicts (computed from the runs, `marl_arm/bench/verdicts.py`):\n\n"
-                + "\n".join(lines or ["- none: no compared row was run"]))
+        several = (f"; each of the {len(lines)} findings tested on its own at p < {ALPHA}, with no "
+                   f"correction for their number" if len(lines) > 1 else "")
+        return (f"\nVerdicts (computed from the runs, `marl_arm/bench/verdicts.py`{several}):"
+                f"\n\n" + "\n".join(lines or ["- none: no compared row was run"]))
     return note
