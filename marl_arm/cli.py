@@ -65,6 +65,9 @@ def _train(args: argparse.Namespace) -> None:
     from marl_arm.trainers.train_options import given_options
 
     config = TrainConfig.from_options(**given_options(args, exclude=("resume",)))
+    if config.device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"device {config.device!r} needs a CUDA GPU, and torch sees none on "
+                         f"this machine: pass --device cpu")
     if config.precision == "bfloat16" and config.device == "cpu" and not bfloat16_native():
         print(f"marl-arm train: warning: this CPU ({torch.backends.cpu.get_cpu_capability()}) "
               "has no bfloat16 instructions (AVX-512 BF16 or AMX): --precision bfloat16 is "
@@ -78,6 +81,11 @@ def _eval(args: argparse.Namespace) -> None:
 
     if args.filmstrip_seed is not None and not args.filmstrip:
         raise ValueError("--filmstrip-seed names the filmed episode: pass --filmstrip PNG too")
+    if args.filmstrip_seed is not None and args.filmstrip_seed < 0:
+        raise ValueError(f"--filmstrip-seed must be a non-negative integer, got "
+                         f"{args.filmstrip_seed}")
+    if args.filmstrip and not args.filmstrip.lower().endswith(".png"):
+        raise ValueError(f"--filmstrip must be a path ending in .png, got {args.filmstrip!r}")
     config, agent = load_trained(args.run_dir)  # once, for the evaluation and the film
     print(_format_eval(evaluate_agent(agent, config, args.episodes)))
     if args.filmstrip:
@@ -156,8 +164,11 @@ def _plot(args: argparse.Namespace) -> None:
 def _misses(args: argparse.Namespace) -> None:
     from marl_arm.bench.misses import format_report, miss_report
     from marl_arm.bench.records import read_runs
-    from marl_arm.bench.studies import get_study
+    from marl_arm.bench.studies import STUDIES, get_study
 
+    if args.study == "all":
+        raise ValueError(f"study must be one study, one of {tuple(STUDIES)}: misses reads "
+                         f"one study's runs, got 'all'")
     study = get_study(args.study)
     if args.limit < 0:
         raise ValueError(f"--limit must be at least 0, got {args.limit}")

@@ -1,15 +1,23 @@
 """Bad input gets a clear error naming the argument or agent, and the env stays usable."""
 from __future__ import annotations
 
+import json
+import os
+import re
+import shutil
+
 import numpy as np
 import pytest
+import torch
 
 from conftest import make_env
+from marl_arm.cli import main as cli_main
 from marl_arm.envs.actions import EpisodeOverError
 from marl_arm.envs.arm_grasp import ArmGraspEnv
 from marl_arm.envs.single_agent import ArmGraspSingleAgentEnv
 
 STAY = {"joint_0": 1, "joint_1": 1, "joint_2": 1}
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.mark.parametrize("bad,error,match", [
@@ -111,3 +119,80 @@ def test_single_face_refuses_continuous():
         ArmGraspSingleAgentEnv(face="multi")
     with pytest.raises(TypeError, match="action_mode"):
         ArmGraspSingleAgentEnv(action_mode="vector")
+
+
+def _drop_field(path, field, line=0):
+    rows = [json.loads(row) for row in open(path)]
+    del rows[line][field]
+    with open(path, "w") as stream:
+        stream.write("".join(json.dumps(row) + "\n" for row in rows))
+
+
+def _truncate(path, size=500):
+    with open(path) as stream:
+        text = stream.read()
+    with open(path, "w") as stream:
+        stream.write(text[:size])
+
+
+RESULT = "runs/quick/replay__1_process-seed100/result.json"
+ROW = "replay, 1 process"
+
+
+@pytest.mark.parametrize("command,damage,match", [
+    ("plot", lambda d: _truncate(d / "runs.jsonl", 3000), r"runs.jsonl line 6 is not JSON"),
+    ("misses", lambda d: (d / "runs.jsonl").write_text("[1, 2]\n"),
+     r"runs.jsonl line 1 must be a JSON object"),
+    ("plot", lambda d: (d / "runs.jsonl").write_text(""), r"runs.jsonl holds no runs"),
+    ("plot", lambda d: _drop_field(d / "runs.jsonl", "success_rate"),
+     r"a row of .*runs.jsonl lacks the field 'success_rate'"),
+    ("plot", lambda d: (d / "meta.json").write_text(""), r"meta.json is not JSON"),
+    ("plot", lambda d: _truncate(d / "meta.json"), r"meta.json is not JSON"),
+    ("plot", lambda d: (d / "meta.json").write_text("[]"), r"meta.json must be a JSON object"),
+    ("plot", lambda d: (d / "meta.json").write_text(json.dumps(
+        {k: v for k, v in json.loads((d / "meta.json").read_text()).items() if k != "machine"})),
+     r"meta.json lacks the field 'machine'"),
+    ("status", lambda d: (d / RESULT).write_text("[1]"),
+     r"result.json is not a readable result \(it must be a JSON object"),
+    ("plan", lambda d: (d / RESULT).write_text('{"final": null}'),
+     r"result.json is not a readable result \(it must be a JSON object whose 'final'"),
+])
+def test_damaged_study_files_are_named_in_one_line(tmp_path, capsys, command, damage, match):
+    study_dir = tmp_path / "replay"
+    shutil.copytree(os.path.join(REPO, "results", "replay"), study_dir)
+    damage(study_dir)
+    argv = {"plot": ["plot", "replay"], "misses": ["misses", "replay", "--row", ROW],
+            "status": ["bench", "replay", "--status"],
+            "plan": ["bench", "replay", "--plan"]}[command]
+    with pytest.raises(SystemExit) as stop:
+        cli_main(argv + ["--out", str(tmp_path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) <= 2  # bench may say where its picks came from first
+    assert re.search(match, err.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["bench", "replay", "--plan", "--ray-address", "bogus address"],
+     "ray_address must be 'local', 'auto' or a cluster's [ray://]HOST:PORT, got 'bogus"),
+    (["bench", "replay", "--plan", "--ray-address", ""], "ray_address must be"),
+    (["bench", "replay", "--plan", "--ray-address", "local", "--workers", "4"],
+     "workers (local processes) and ray_address (Ray tasks) exclude each other: pass one"),
+    (["misses", "all", "--row", ROW], "misses reads one study's runs, got 'all'"),
+    (["eval", "no-such-run", "--filmstrip", "film.png", "--filmstrip-seed", "-1"],
+     "--filmstrip-seed must be a non-negative integer, got -1"),
+    (["eval", "no-such-run", "--filmstrip", "film"], "--filmstrip must be a path ending in .png"),
+    pytest.param(["train", "--device", "cuda", "--frames", "200"],
+                 "device 'cuda' needs a CUDA GPU", marks=pytest.mark.skipif(
+                     torch.cuda.is_available(), reason="this machine has a GPU")),
+])
+def test_bad_cli_flags_are_refused_before_any_work(tmp_path, monkeypatch, capsys, argv, match):
+    monkeypatch.chdir(tmp_path)  # where a relative path would be written
+    out = tmp_path / "results"
+    with pytest.raises(SystemExit) as stop:
+        cli_main(argv + (["--out", str(out)] if argv[0] != "eval" else []))
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and match in err
+    assert not out.exists() and not os.listdir(tmp_path)

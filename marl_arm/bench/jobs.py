@@ -172,10 +172,15 @@ def read_result_file(path: str) -> dict:
     """A `result.json` (FileNotFoundError without one); one that is not JSON is named."""
     with open(path) as stream:
         try:
-            return json.load(stream)
+            result = json.load(stream)
         except json.JSONDecodeError as error:
             raise ValueError(f"{path} is not a readable result ({error}); move it aside "
                              f"and run the study again to retrain the run") from error
+    if not isinstance(result, dict) or not isinstance(result.get("final", {}), dict):
+        raise ValueError(f"{path} is not a readable result (it must be a JSON object whose "
+                         f"'final' is an object); move it aside and run the study again to "
+                         f"retrain the run")
+    return result
 
 
 def finished_result(job: dict) -> dict | None:

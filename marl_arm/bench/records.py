@@ -65,8 +65,21 @@ def read_runs(study_dir: str) -> list[dict]:
     path = os.path.join(study_dir, RUNS_NAME)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no {RUNS_NAME} in {study_dir}: run `marl-arm bench` first")
+    rows = []
     with open(path) as stream:
-        return [json.loads(line) for line in stream if line.strip()]
+        for number, line in enumerate(stream, 1):
+            if not line.strip():
+                continue
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError as error:
+                raise ValueError(f"{path} line {number} is not JSON ({error}): a truncated or "
+                                 f"edited file; `marl-arm bench` rewrites it") from error
+            if not isinstance(row, dict):
+                raise ValueError(f"{path} line {number} must be a JSON object (one run's row), "
+                                 f"got {type(row).__name__}")
+            rows.append(row)
+    return rows
 
 
 def to_marl_eval(rows: list[dict], environment: str = "marl_arm") -> dict:

@@ -11,7 +11,7 @@ import os
 
 from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
 from marl_arm.bench.freshness import passed_over_changes, split_superseded, stale_reason
-from marl_arm.bench.records import read_runs, to_marl_eval
+from marl_arm.bench.records import RUNS_NAME, read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.study import HELD_OUT_SEED
 from marl_arm.bench.tables import build_table, group_rows, table_csv, table_markdown
@@ -87,8 +87,7 @@ def _previous_invocations(meta_path: str, profile: str, budget: dict,
     its provenance."""
     if not os.path.exists(meta_path):
         return [], []
-    with open(meta_path) as stream:
-        meta = json.load(stream)
+    meta = read_meta(meta_path)
     if meta.get("profile") != profile:
         return [], []
     earlier_rows = meta.get("rows", {})
@@ -142,23 +141,50 @@ def _frames_text(meta: dict) -> str:
         f", {count} for {', '.join(labels)}" for count, labels in others.items())
 
 
+def read_meta(meta_path: str) -> dict:
+    """A study's `meta.json`; one that is not a JSON object is named (ValueError)."""
+    with open(meta_path) as stream:
+        try:
+            meta = json.load(stream)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{meta_path} is not JSON ({error}): a truncated or edited file; "
+                             f"`marl-arm bench` rewrites it") from error
+    if not isinstance(meta, dict):
+        raise ValueError(f"{meta_path} must be a JSON object, got {type(meta).__name__}")
+    return meta
+
+
 def regenerate(study_dir: str) -> dict:
     """Recompute the table, plots and marl-eval export of `study_dir` from its files."""
     meta_path = os.path.join(study_dir, META_NAME)
     if not os.path.exists(meta_path):
         raise FileNotFoundError(f"no {META_NAME} in {study_dir}: run `marl-arm bench` first")
-    with open(meta_path) as stream:
-        meta = json.load(stream)
+    meta = read_meta(meta_path)
     rows = read_runs(study_dir)
-    study = get_study(meta["study"])
-    table = build_table(study, rows)
-    budget = _frames_text(meta)
-    header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, seeds "
-              f"{meta['seeds']}, {budget}), "
-              f"{_commits(meta)}, {meta['utc']}, {meta['machine']['cpu']} "
-              f"({meta['machine']['usable_cores']} cores), torch {meta['versions']['torch']}, "
-              f"torchrl {meta['versions']['torchrl']}. Budgets and configs: `meta.json`; "
-              f"every number below is computed from `runs.jsonl`.\n\n")
+    if not rows:
+        raise ValueError(f"{os.path.join(study_dir, RUNS_NAME)} holds no runs: nothing to "
+                         f"redraw (an emptied file; `marl-arm bench` rewrites it)")
+    try:  # a field the file lacks is named, as the file is
+        study = get_study(meta["study"])
+        budget = _frames_text(meta)
+        header = (f"# {meta['title']}\n\n`{meta['command']}` (profile `{meta['profile']}`, "
+                  f"seeds {meta['seeds']}, {budget}), "
+                  f"{_commits(meta)}, {meta['utc']}, {meta['machine']['cpu']} "
+                  f"({meta['machine']['usable_cores']} cores), torch "
+                  f"{meta['versions']['torch']}, torchrl {meta['versions']['torchrl']}. "
+                  f"Budgets and configs: `meta.json`; "
+                  f"every number below is computed from `runs.jsonl`.\n\n")
+    except (KeyError, TypeError) as error:
+        what = (f"lacks the field {error}" if isinstance(error, KeyError)
+                else f"has a field of another type than the table's header needs ({error})")
+        raise ValueError(f"{meta_path} {what}: a truncated or edited file; `marl-arm bench` "
+                         f"rewrites it") from error
+    try:
+        table = build_table(study, rows)
+    except KeyError as error:
+        raise ValueError(f"a row of {os.path.join(study_dir, RUNS_NAME)} lacks the field "
+                         f"{error}: a truncated or edited file; `marl-arm bench` rewrites "
+                         f"it") from error
     stale = stale_reason(meta, rows)
     if stale:
         header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"

@@ -17,7 +17,6 @@ invocation then fails with `RunsDiverged`.
 from __future__ import annotations
 
 import functools
-import json
 import os
 import sys
 import time
@@ -39,7 +38,7 @@ from marl_arm.bench.jobs import (
     started_ahead,
 )
 from marl_arm.bench.records import PARTIAL_RUNS_NAME, write_runs
-from marl_arm.bench.report import META_NAME, write_report
+from marl_arm.bench.report import META_NAME, read_meta, write_report
 from marl_arm.bench.studies import STUDIES, check_profile, get_study
 from marl_arm.bench.tuning import TUNED_FIRST_SEED, TUNED_PROFILES, read_picks
 from marl_arm.locks import DirectoryBusy, claim
@@ -88,9 +87,26 @@ class BenchOptions:
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or \
                 self.workers < 1:
             raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        if self.ray_address is not None:
+            if not _is_ray_address(self.ray_address):
+                raise ValueError(f"ray_address must be 'local', 'auto' or a cluster's "
+                                 f"[ray://]HOST:PORT, got {self.ray_address!r}")
+            if self.workers != 1:
+                raise ValueError(f"workers (local processes) and ray_address (Ray tasks) "
+                                 f"exclude each other: pass one, got workers={self.workers} "
+                                 f"with ray_address={self.ray_address!r}")
 
     def studies(self) -> list[str]:
         return list(STUDIES) if self.study == "all" else [self.study]
+
+
+def _is_ray_address(address: str) -> bool:
+    """Whether `address` is one `ray.init` takes: 'local' (a cluster started here), 'auto'
+    (the one running here), or HOST:PORT with or without the `ray://` client prefix."""
+    if address in ("local", "auto"):
+        return True
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    return bool(host) and not any(c.isspace() for c in host) and port.isdigit()
 
 
 def plan_jobs(study_name: str, profile: str, seeds: int | None, out: str,
@@ -246,8 +262,7 @@ def _refuse_another_profiles_folder(study_dir: str, profile: str) -> None:
     meta_path = os.path.join(study_dir, META_NAME)
     if not os.path.exists(meta_path):
         return
-    with open(meta_path) as stream:
-        held = json.load(stream).get("profile")
+    held = read_meta(meta_path).get("profile")
     if held not in (None, profile):
         raise ValueError(f"{study_dir} holds the study's {held!r} table; the {profile!r} "
                          f"profile's would replace it: pass another --out")
