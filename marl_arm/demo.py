@@ -26,6 +26,8 @@ class DemoConfig:
     def __post_init__(self):
         if self.episodes < 1:
             raise ValueError(f"episodes must be at least 1, got {self.episodes}")
+        if self.seed < 0:  # episodes are seeded seed, seed + 1, ...: numpy takes none below 0
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
 
 
 def run_demo(config: DemoConfig) -> dict:
