@@ -153,9 +153,9 @@ ROW = "replay, 1 process"
         {k: v for k, v in json.loads((d / "meta.json").read_text()).items() if k != "machine"})),
      r"meta.json lacks the field 'machine'"),
     ("status", lambda d: (d / RESULT).write_text("[1]"),
-     r"result.json is not a readable result \(it must be a JSON object"),
+     r"result.json must be a JSON object, got list: move it aside"),
     ("plan", lambda d: (d / RESULT).write_text('{"final": null}'),
-     r"result.json is not a readable result \(it must be a JSON object whose 'final'"),
+     r"result.json must have an object as its 'final'"),
 ])
 def test_damaged_study_files_are_named_in_one_line(tmp_path, capsys, command, damage, match):
     study_dir = tmp_path / "replay"

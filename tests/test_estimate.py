@@ -138,7 +138,7 @@ def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path,
     _committed_study(tmp_path, {"dqn": job["train"]}, {"dqn": (100.0,)})
     broken = tmp_path / "done" / "runs" / "quick" / "dqn-seed0" / "result.json"
     broken.write_text('{"config": ')
-    with pytest.raises(ValueError, match=f"{broken} is not a readable result"):
+    with pytest.raises(ValueError, match=f"{broken} is not JSON .*: move it aside"):
         measured_rates(str(tmp_path))
     listed = glob.glob(str(tmp_path / "*" / "runs" / "*" / "*" / "result.json"))
     broken.unlink()  # listed, then moved aside before it is read
@@ -149,5 +149,5 @@ def test_a_result_that_is_not_json_is_named_and_a_vanished_one_skipped(tmp_path,
     os.makedirs(job["run_dir"])
     with open(os.path.join(job["run_dir"], "result.json"), "w") as stream:
         stream.write("not json")
-    with pytest.raises(ValueError, match="result.json is not a readable result"):
+    with pytest.raises(ValueError, match="result.json is not JSON .*: move it aside"):
         read_result(job)

@@ -22,6 +22,8 @@ import json
 import os
 import shutil
 
+from marl_arm.bench.json_files import json_object
+
 RESULT_NAME = "result.json"
 STALE_RESULT_NAME = "result.stale.json"  # a stale result, kept while its job is retrained
 STARTED_WITH_NAME = "code_hash.txt"  # the code hash and commit a run directory's first start ran
@@ -169,17 +171,13 @@ def read_result(job: dict) -> dict:
 
 
 def read_result_file(path: str) -> dict:
-    """A `result.json` (FileNotFoundError without one); one that is not JSON is named."""
+    """A `result.json` (FileNotFoundError without one); one that is not a JSON object whose
+    "final" is an object is named (ValueError)."""
+    retrain = "move it aside and run the study again to retrain the run"
     with open(path) as stream:
-        try:
-            result = json.load(stream)
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{path} is not a readable result ({error}); move it aside "
-                             f"and run the study again to retrain the run") from error
-    if not isinstance(result, dict) or not isinstance(result.get("final", {}), dict):
-        raise ValueError(f"{path} is not a readable result (it must be a JSON object whose "
-                         f"'final' is an object); move it aside and run the study again to "
-                         f"retrain the run")
+        result = json_object(stream.read(), path, retrain)
+    if not isinstance(result.get("final", {}), dict):
+        raise ValueError(f"{path} must have an object as its 'final': {retrain}")
     return result
 
 

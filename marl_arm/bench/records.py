@@ -21,6 +21,7 @@ import os
 
 from marl_arm.atomic import json_safe, write_text_atomic
 from marl_arm.bench.jobs import finished_result
+from marl_arm.bench.json_files import json_object
 
 RUNS_NAME = "runs.jsonl"
 PARTIAL_RUNS_NAME = "runs.partial.jsonl"  # the rows so far of an invocation in flight
@@ -70,15 +71,7 @@ def read_runs(study_dir: str) -> list[dict]:
         for number, line in enumerate(stream, 1):
             if not line.strip():
                 continue
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{path} line {number} is not JSON ({error}): a truncated or "
-                                 f"edited file; `marl-arm bench` rewrites it") from error
-            if not isinstance(row, dict):
-                raise ValueError(f"{path} line {number} must be a JSON object (one run's row), "
-                                 f"got {type(row).__name__}")
-            rows.append(row)
+            rows.append(json_object(line, f"{path} line {number}"))
     return rows
 
 

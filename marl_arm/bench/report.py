@@ -6,11 +6,11 @@ redraws the table and plots of a finished study from its `runs.jsonl` and `meta.
 """
 from __future__ import annotations
 
-import json
 import os
 
 from marl_arm.atomic import json_safe, write_json_atomic, write_text_atomic
 from marl_arm.bench.freshness import passed_over_changes, split_superseded, stale_reason
+from marl_arm.bench.json_files import EDITED, json_object
 from marl_arm.bench.records import RUNS_NAME, read_runs, to_marl_eval
 from marl_arm.bench.studies import get_study
 from marl_arm.bench.study import HELD_OUT_SEED
@@ -144,14 +144,7 @@ def _frames_text(meta: dict) -> str:
 def read_meta(meta_path: str) -> dict:
     """A study's `meta.json`; one that is not a JSON object is named (ValueError)."""
     with open(meta_path) as stream:
-        try:
-            meta = json.load(stream)
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{meta_path} is not JSON ({error}): a truncated or edited file; "
-                             f"`marl-arm bench` rewrites it") from error
-    if not isinstance(meta, dict):
-        raise ValueError(f"{meta_path} must be a JSON object, got {type(meta).__name__}")
-    return meta
+        return json_object(stream.read(), meta_path)
 
 
 def regenerate(study_dir: str) -> dict:
@@ -177,14 +170,12 @@ def regenerate(study_dir: str) -> dict:
     except (KeyError, TypeError) as error:
         what = (f"lacks the field {error}" if isinstance(error, KeyError)
                 else f"has a field of another type than the table's header needs ({error})")
-        raise ValueError(f"{meta_path} {what}: a truncated or edited file; `marl-arm bench` "
-                         f"rewrites it") from error
+        raise ValueError(f"{meta_path} {what}: {EDITED}") from error
     try:
         table = build_table(study, rows)
     except KeyError as error:
         raise ValueError(f"a row of {os.path.join(study_dir, RUNS_NAME)} lacks the field "
-                         f"{error}: a truncated or edited file; `marl-arm bench` rewrites "
-                         f"it") from error
+                         f"{error}: {EDITED}") from error
     stale = stale_reason(meta, rows)
     if stale:
         header += f"**Stale** (as of this table's last redraw): {stale}.\n\n"
