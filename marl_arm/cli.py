@@ -151,7 +151,8 @@ def _plot(args: argparse.Namespace) -> None:
     from marl_arm.bench.report import regenerate
     from marl_arm.bench.studies import STUDIES, get_study
 
-    for study in (list(STUDIES) if args.study == "all" else [get_study(args.study).name]):
+    chosen = list(STUDIES) if args.study == "all" else [get_study(args.study, all_too=True).name]
+    for study in chosen:
         study_dir = os.path.join(args.out, study)
         if args.study == "all" and not os.path.exists(os.path.join(study_dir, "meta.json")):
             print(f"{study}: not run yet (no {os.path.join(study_dir, 'meta.json')})")
@@ -164,11 +165,8 @@ def _plot(args: argparse.Namespace) -> None:
 def _misses(args: argparse.Namespace) -> None:
     from marl_arm.bench.misses import format_report, miss_report
     from marl_arm.bench.records import read_runs
-    from marl_arm.bench.studies import STUDIES, get_study
+    from marl_arm.bench.studies import get_study
 
-    if args.study == "all":
-        raise ValueError(f"study must be one study, one of {tuple(STUDIES)}: misses reads "
-                         f"one study's runs, got 'all'")
     study = get_study(args.study)
     if args.limit < 0:
         raise ValueError(f"--limit must be at least 0, got {args.limit}")

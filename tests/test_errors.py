@@ -179,7 +179,7 @@ def test_damaged_study_files_are_named_in_one_line(tmp_path, capsys, command, da
     (["bench", "replay", "--plan", "--ray-address", ""], "ray_address must be"),
     (["bench", "replay", "--plan", "--ray-address", "local", "--workers", "4"],
      "workers (local processes) and ray_address (Ray tasks) exclude each other: pass one"),
-    (["misses", "all", "--row", ROW], "misses reads one study's runs, got 'all'"),
+    (["misses", "all", "--row", ROW], "'headline'), got 'all'"),
     (["demo", "--seed", "-1"], "seed must be a non-negative integer, got -1"),
     (["eval", "no-such-run", "--filmstrip", "film.png", "--filmstrip-seed", "-1"],
      "--filmstrip-seed must be a non-negative integer, got -1"),

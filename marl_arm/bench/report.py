@@ -155,8 +155,8 @@ def regenerate(study_dir: str) -> dict:
     meta = read_meta(meta_path)
     rows = read_runs(study_dir)
     if not rows:
-        raise ValueError(f"{os.path.join(study_dir, RUNS_NAME)} holds no runs: nothing to "
-                         f"redraw (an emptied file; `marl-arm bench` rewrites it)")
+        raise ValueError(f"{os.path.join(study_dir, RUNS_NAME)} holds no runs, nothing to "
+                         f"redraw: {EDITED}")
     try:  # a field the file lacks is named, as the file is
         study = get_study(meta["study"])
         budget = _frames_text(meta)

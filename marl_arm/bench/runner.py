@@ -72,7 +72,7 @@ class BenchOptions:
 
     def __post_init__(self):
         if self.study != "all":
-            get_study(self.study)
+            get_study(self.study, all_too=True)
         check_profile(self.profile)
         if self.rows is not None:
             if self.study == "all":

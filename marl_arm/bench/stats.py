@@ -44,11 +44,17 @@ def _finite(scores) -> np.ndarray:
     return values[~np.isnan(values)].reshape(-1, 1)
 
 
+def iqm_cut(count: int) -> int:
+    """How many of `count` scores the IQM drops at each end: scipy's `trim_mean(..., 0.25)`
+    cuts int(0.25 * count), so at 3 seeds none and at 5 one."""
+    return int(0.25 * count)
+
+
 def _iqm(scores: np.ndarray) -> float:
     """`rliable.metrics.aggregate_iqm` of finite `scores` (any shape, at least one value): the
     same partition and mean as its `scipy.stats.trim_mean(scores, 0.25, axis=None)`."""
     values = scores.ravel()
-    cut = int(0.25 * values.size)
+    cut = iqm_cut(values.size)
     kept = np.partition(values, (cut, values.size - cut - 1))[cut:values.size - cut]
     return np.mean(kept)
 

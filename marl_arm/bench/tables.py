@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from marl_arm.bench.stats import iqm, iqm_interval
+from marl_arm.bench.stats import iqm, iqm_cut, iqm_interval
 from marl_arm.evaluation import wilson_interval
 
 CONVERGED_SUCCESS = 0.8
@@ -199,8 +199,8 @@ def common_note(episodes: str, groups: list[RowGroup]) -> str:
 
 
 def _iqm_keeps(seeds: int) -> str:
-    """What rliable's IQM of `seeds` values averages: it cuts int(seeds / 4) from each end."""
-    cut = seeds // 4
+    """What rliable's IQM of `seeds` values averages (`stats.iqm_cut` dropped at each end)."""
+    cut = iqm_cut(seeds)
     if cut == 0:
         return f"at {seeds} seeds the plain mean"
     return f"at {seeds} seeds the mean of the middle {seeds - 2 * cut}"

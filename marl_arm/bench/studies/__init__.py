@@ -40,10 +40,12 @@ STUDIES: dict[str, Study] = {study.name: study for study in (
 )}
 
 
-def get_study(name: str) -> Study:
-    """The study called `name`; a `ValueError` naming the choices otherwise."""
+def get_study(name: str, all_too: bool = False) -> Study:
+    """The study called `name`; a `ValueError` naming the choices otherwise (with 'all' among
+    them where the caller, `all_too`, also takes every study)."""
     if name not in STUDIES:
-        raise ValueError(f"study must be one of {tuple(STUDIES)} or 'all', got {name!r}")
+        also = " or 'all'" if all_too else ""
+        raise ValueError(f"study must be one of {tuple(STUDIES)}{also}, got {name!r}")
     return STUDIES[name]
 
 
